@@ -1,0 +1,1 @@
+"""Planner agents for mrlsp-env (known-map, optimistic, LSA-LSP, MR-LSP, RL)."""

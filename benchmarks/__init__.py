@@ -1,0 +1,1 @@
+"""Benchmarks and the leaderboard runner of mrlsp-env; committed results in ``results/``."""

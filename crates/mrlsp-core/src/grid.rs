@@ -1,0 +1,418 @@
+//! Grid toolkit: distance fields, shortest paths, obstacle inflation, connected components.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, VecDeque};
+
+use crate::error::CoreError;
+
+/// Cost of a diagonal step [cells].
+pub const DIAGONAL_COST: f64 = std::f64::consts::SQRT_2;
+
+/// Side and diagonal neighbour offsets `(d_row, d_col, step cost)`, in a fixed order
+/// so that every tie is broken the same way on every run.
+const NEIGHBOURS_8: [(isize, isize, f64); 8] = [
+    (-1, 0, 1.0),
+    (0, -1, 1.0),
+    (0, 1, 1.0),
+    (1, 0, 1.0),
+    (-1, -1, DIAGONAL_COST),
+    (-1, 1, DIAGONAL_COST),
+    (1, -1, DIAGONAL_COST),
+    (1, 1, DIAGONAL_COST),
+];
+
+/// Size of a row-major grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shape {
+    pub rows: usize,
+    pub cols: usize,
+}
+
+impl Shape {
+    /// A shape of `rows x cols` cells.
+    pub fn new(rows: usize, cols: usize) -> Self {
+        Shape { rows, cols }
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    /// Whether the grid has no cells.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row-major index of `(row, col)`.
+    #[inline]
+    pub fn index(&self, row: usize, col: usize) -> usize {
+        row * self.cols + col
+    }
+
+    /// The neighbour of `(row, col)` at offset `(d_row, d_col)`, if it lies inside the grid.
+    #[inline]
+    fn offset(&self, row: usize, col: usize, d_row: isize, d_col: isize) -> Option<(usize, usize)> {
+        let r = row.checked_add_signed(d_row)?;
+        let c = col.checked_add_signed(d_col)?;
+        (r < self.rows && c < self.cols).then_some((r, c))
+    }
+
+    fn check_len(&self, name: &'static str, len: usize) -> Result<(), CoreError> {
+        if len != self.len() {
+            return Err(CoreError::invalid(
+                name,
+                format!("has {len} cells but the grid is {} x {} = {}", self.rows, self.cols, self.len()),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_cell(&self, name: &'static str, row: usize, col: usize) -> Result<(), CoreError> {
+        if row >= self.rows || col >= self.cols {
+            return Err(CoreError::out_of_bounds(
+                name,
+                format!("cell ({row}, {col}) is outside the {} x {} grid", self.rows, self.cols),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A heap entry ordered so that `BinaryHeap` pops the smallest distance first; ties
+/// pop the smallest cell index first, which keeps the search deterministic.
+#[derive(Clone, Copy, PartialEq)]
+struct Entry {
+    dist: f64,
+    index: usize,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.dist.total_cmp(&self.dist).then_with(|| other.index.cmp(&self.index))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Exact 8-connected distance [cells] from the nearest source to every cell (Dijkstra).
+///
+/// `traversable` holds one byte per cell (non-zero: a path may pass). Sources are at
+/// distance 0 whether or not they are traversable; paths leave them into traversable
+/// cells. A diagonal step needs only its two end cells traversable (as scikit-image's
+/// `MCP_Geometric`). Unreachable cells are `f64::INFINITY`.
+pub fn distance_field(traversable: &[u8], shape: Shape, sources: &[(usize, usize)]) -> Result<Vec<f64>, CoreError> {
+    shape.check_len("traversable", traversable.len())?;
+    if sources.is_empty() {
+        return Err(CoreError::invalid("sources", "needs at least one (row, col) cell"));
+    }
+    for &(row, col) in sources {
+        shape.check_cell("sources", row, col)?;
+    }
+    let mut dist = vec![f64::INFINITY; shape.len()];
+    let mut heap = BinaryHeap::with_capacity(1024);
+    for &(row, col) in sources {
+        let index = shape.index(row, col);
+        dist[index] = 0.0;
+        heap.push(Entry { dist: 0.0, index });
+    }
+    while let Some(Entry { dist: d, index }) = heap.pop() {
+        if d > dist[index] {
+            continue;
+        }
+        let (row, col) = (index / shape.cols, index % shape.cols);
+        for &(d_row, d_col, step) in &NEIGHBOURS_8 {
+            let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
+            let next = shape.index(r, c);
+            if traversable[next] == 0 {
+                continue;
+            }
+            let candidate = d + step;
+            if candidate < dist[next] {
+                dist[next] = candidate;
+                heap.push(Entry { dist: candidate, index: next });
+            }
+        }
+    }
+    Ok(dist)
+}
+
+/// A shortest path that ends at `target`, read off a distance field by descent.
+///
+/// Returns the cells from a source (distance 0) to `target`, each 8-adjacent to the
+/// next. From each cell the path steps to the neighbour that minimises
+/// `dist[neighbour] + step`, the predecessor on a shortest path when `dist` is exact.
+pub fn shortest_path(dist: &[f64], shape: Shape, target: (usize, usize)) -> Result<Vec<(usize, usize)>, CoreError> {
+    shape.check_len("distances", dist.len())?;
+    shape.check_cell("target", target.0, target.1)?;
+    if dist.iter().any(|d| d.is_nan() || *d < 0.0) {
+        return Err(CoreError::invalid("distances", "must hold non-negative numbers or inf, found NaN or a negative"));
+    }
+    let (mut row, mut col) = target;
+    if !dist[shape.index(row, col)].is_finite() {
+        return Err(CoreError::invalid("target", format!("cell ({row}, {col}) is unreachable (distance inf)")));
+    }
+    let mut path = vec![(row, col)];
+    while dist[shape.index(row, col)] > 0.0 {
+        let here = dist[shape.index(row, col)];
+        let mut best: Option<(f64, usize, usize)> = None;
+        for &(d_row, d_col, step) in &NEIGHBOURS_8 {
+            let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
+            let via = dist[shape.index(r, c)] + step;
+            if best.map_or(true, |(b, _, _)| via < b) {
+                best = Some((via, r, c));
+            }
+        }
+        match best {
+            Some((_, r, c)) if dist[shape.index(r, c)] < here && path.len() <= shape.len() => {
+                row = r;
+                col = c;
+                path.push((row, col));
+            }
+            _ => {
+                return Err(CoreError::invalid(
+                    "distances",
+                    format!("is not a distance field: no descent from ({row}, {col}) towards a source"),
+                ))
+            }
+        }
+    }
+    path.reverse();
+    Ok(path)
+}
+
+/// Grow the occupied cells by a disc of `radius_cells` (Euclidean between cell centres).
+pub fn inflate(occupied: &[u8], shape: Shape, radius_cells: f64) -> Result<Vec<u8>, CoreError> {
+    shape.check_len("occupied", occupied.len())?;
+    if !radius_cells.is_finite() || radius_cells < 0.0 {
+        return Err(CoreError::invalid("radius_cells", format!("must be finite and >= 0, got {radius_cells}")));
+    }
+    let reach = radius_cells.floor() as isize;
+    let limit = radius_cells * radius_cells;
+    let mut disc = Vec::new();
+    for d_row in -reach..=reach {
+        for d_col in -reach..=reach {
+            if ((d_row * d_row + d_col * d_col) as f64) <= limit {
+                disc.push((d_row, d_col));
+            }
+        }
+    }
+    let mut out: Vec<u8> = occupied.iter().map(|&v| u8::from(v != 0)).collect();
+    for row in 0..shape.rows {
+        for col in 0..shape.cols {
+            if occupied[shape.index(row, col)] == 0 {
+                continue;
+            }
+            // The occupied cell nearest any free cell has a free side neighbour, so
+            // stamping the disc around such boundary cells alone is exact.
+            let boundary = NEIGHBOURS_8[..4].iter().any(|&(d_row, d_col, _)| {
+                shape.offset(row, col, d_row, d_col).is_some_and(|(r, c)| occupied[shape.index(r, c)] == 0)
+            });
+            if !boundary {
+                continue;
+            }
+            for &(d_row, d_col) in &disc {
+                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
+                    out[shape.index(r, c)] = 1;
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Label the connected components of the non-zero cells.
+///
+/// Returns `(labels, count)`: 0 for zero cells, `1..=count` for components numbered in
+/// the raster order of their first cell. `connectivity` is 4 or 8.
+pub fn connected_components(mask: &[u8], shape: Shape, connectivity: u32) -> Result<(Vec<i32>, usize), CoreError> {
+    shape.check_len("mask", mask.len())?;
+    let neighbours = match connectivity {
+        4 => &NEIGHBOURS_8[..4],
+        8 => &NEIGHBOURS_8[..],
+        other => return Err(CoreError::invalid("connectivity", format!("must be 4 or 8, got {other}"))),
+    };
+    if shape.len() > i32::MAX as usize {
+        return Err(CoreError::invalid("mask", "has too many cells for int32 labels"));
+    }
+    let mut labels = vec![0i32; shape.len()];
+    let mut count = 0usize;
+    let mut queue = VecDeque::new();
+    for start in 0..shape.len() {
+        if mask[start] == 0 || labels[start] != 0 {
+            continue;
+        }
+        count += 1;
+        let label = count as i32;
+        labels[start] = label;
+        queue.push_back(start);
+        while let Some(index) = queue.pop_front() {
+            let (row, col) = (index / shape.cols, index % shape.cols);
+            for &(d_row, d_col, _) in neighbours {
+                let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
+                let next = shape.index(r, c);
+                if mask[next] != 0 && labels[next] == 0 {
+                    labels[next] = label;
+                    queue.push_back(next);
+                }
+            }
+        }
+    }
+    Ok((labels, count))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EPS: f64 = 1e-12;
+
+    fn grid(text: &str) -> (Vec<u8>, Shape) {
+        let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        let shape = Shape::new(lines.len(), lines[0].len());
+        let cells = lines.iter().flat_map(|l| l.bytes().map(|b| u8::from(b == b'.'))).collect();
+        (cells, shape)
+    }
+
+    #[test]
+    fn open_grid_distances_are_octile() {
+        let shape = Shape::new(5, 7);
+        let free = vec![1u8; shape.len()];
+        let dist = distance_field(&free, shape, &[(0, 0)]).unwrap();
+        for row in 0..5 {
+            for col in 0..7 {
+                let (lo, hi) = (row.min(col) as f64, row.max(col) as f64);
+                let octile = lo * DIAGONAL_COST + (hi - lo);
+                assert!((dist[shape.index(row, col)] - octile).abs() < EPS);
+            }
+        }
+    }
+
+    #[test]
+    fn wall_forces_detour_and_blocks() {
+        // Hand-worked: from (0, 0) to (0, 4) around the wall in column 2 through (3, 2).
+        let (cells, shape) = grid(
+            "
+            ..#..
+            ..#..
+            ..#..
+            .....
+            ",
+        );
+        let dist = distance_field(&cells, shape, &[(0, 0)]).unwrap();
+        // Optimum: diagonal to (1, 1), down to (2, 1), diagonals to (3, 2) and (2, 3),
+        // up to (1, 3), diagonal to (0, 4): four diagonals and two side steps.
+        let expected = 4.0 * DIAGONAL_COST + 2.0;
+        assert!((dist[shape.index(0, 4)] - expected).abs() < EPS);
+        assert!(dist[shape.index(0, 2)].is_infinite());
+    }
+
+    #[test]
+    fn unreachable_cells_are_infinite() {
+        let (cells, shape) = grid(
+            "
+            .#.
+            ##.
+            ...
+            ",
+        );
+        let dist = distance_field(&cells, shape, &[(0, 0)]).unwrap();
+        assert_eq!(dist[shape.index(0, 0)], 0.0);
+        assert!(dist[shape.index(2, 2)].is_infinite());
+        assert!(dist[shape.index(0, 1)].is_infinite());
+    }
+
+    #[test]
+    fn sources_need_not_be_traversable() {
+        let (cells, shape) = grid("#..");
+        let dist = distance_field(&cells, shape, &[(0, 0)]).unwrap();
+        assert_eq!(dist, vec![0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn many_sources_take_the_nearest() {
+        let shape = Shape::new(1, 6);
+        let dist = distance_field(&[1; 6], shape, &[(0, 0), (0, 5)]).unwrap();
+        assert_eq!(dist, vec![0.0, 1.0, 2.0, 2.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn path_follows_the_field() {
+        let (cells, shape) = grid(
+            "
+            ..#..
+            ..#..
+            .....
+            ",
+        );
+        let dist = distance_field(&cells, shape, &[(0, 0)]).unwrap();
+        let path = shortest_path(&dist, shape, (0, 4)).unwrap();
+        assert_eq!(path.first(), Some(&(0, 0)));
+        assert_eq!(path.last(), Some(&(0, 4)));
+        let mut length = 0.0;
+        for pair in path.windows(2) {
+            let (dr, dc) = (pair[0].0.abs_diff(pair[1].0), pair[0].1.abs_diff(pair[1].1));
+            assert!(dr <= 1 && dc <= 1 && dr + dc > 0);
+            assert_eq!(cells[shape.index(pair[1].0, pair[1].1)], 1);
+            length += if dr + dc == 2 { DIAGONAL_COST } else { 1.0 };
+        }
+        assert!((length - dist[shape.index(0, 4)]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_not_panics() {
+        let shape = Shape::new(2, 2);
+        assert!(matches!(distance_field(&[1; 3], shape, &[(0, 0)]), Err(CoreError::InvalidArgument { name: "traversable", .. })));
+        assert!(matches!(distance_field(&[1; 4], shape, &[]), Err(CoreError::InvalidArgument { name: "sources", .. })));
+        assert!(matches!(distance_field(&[1; 4], shape, &[(2, 0)]), Err(CoreError::OutOfBounds { name: "sources", .. })));
+        let dist = vec![0.0, f64::INFINITY, 1.0, 2.0];
+        assert!(shortest_path(&dist, shape, (0, 1)).is_err());
+        assert!(shortest_path(&dist, shape, (5, 5)).is_err());
+        assert!(shortest_path(&[0.0, f64::NAN, 1.0, 1.0], shape, (1, 1)).is_err());
+        // A field with a local minimum that is not a source.
+        assert!(shortest_path(&[5.0, 5.0, 5.0, 5.0], shape, (1, 1)).is_err());
+        assert!(inflate(&[0; 4], shape, -1.0).is_err());
+        assert!(inflate(&[0; 4], shape, f64::NAN).is_err());
+        assert!(connected_components(&[0; 4], shape, 6).is_err());
+        let empty = Shape::new(0, 0);
+        assert!(distance_field(&[], empty, &[(0, 0)]).is_err());
+    }
+
+    #[test]
+    fn inflation_is_a_disc() {
+        let shape = Shape::new(7, 7);
+        let mut occ = vec![0u8; shape.len()];
+        occ[shape.index(3, 3)] = 1;
+        let out = inflate(&occ, shape, 2.0).unwrap();
+        for row in 0..7 {
+            for col in 0..7 {
+                let d2 = (row as f64 - 3.0).powi(2) + (col as f64 - 3.0).powi(2);
+                assert_eq!(out[shape.index(row, col)] == 1, d2 <= 4.0, "cell ({row}, {col})");
+            }
+        }
+        assert_eq!(inflate(&occ, shape, 0.0).unwrap(), occ);
+    }
+
+    #[test]
+    fn components_in_raster_order() {
+        let (cells, shape) = grid(
+            "
+            .#.
+            #.#
+            ...
+            ",
+        );
+        let (labels4, n4) = connected_components(&cells, shape, 4).unwrap();
+        assert_eq!(n4, 3);
+        assert_eq!(labels4, vec![1, 0, 2, 0, 3, 0, 3, 3, 3]);
+        let (labels8, n8) = connected_components(&cells, shape, 8).unwrap();
+        assert_eq!(n8, 1);
+        assert!(labels8.iter().zip(&cells).all(|(l, c)| (*l == 1) == (*c == 1)));
+    }
+}

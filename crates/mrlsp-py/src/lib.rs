@@ -1,0 +1,152 @@
+//! Thin PyO3 bindings of `mrlsp-core`, exposed as the private module `mrlsp_env._core`.
+//!
+//! Arrays come in through the buffer protocol and must be C-contiguous with the exact
+//! element type; each is copied once into Rust memory, the work runs with the GIL
+//! released, and fresh numpy arrays go out. Core errors map to `ValueError` or
+//! `IndexError`; a panic, should one ever happen, becomes a `RuntimeError` instead of
+//! aborting the interpreter.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use mrlsp_core::grid::{self, Shape};
+use mrlsp_core::CoreError;
+use pyo3::buffer::{Element, PyBuffer};
+use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+
+fn core_err(err: CoreError) -> PyErr {
+    match err {
+        CoreError::InvalidArgument { .. } => PyValueError::new_err(err.to_string()),
+        CoreError::OutOfBounds { .. } => PyIndexError::new_err(err.to_string()),
+    }
+}
+
+/// Run `work` without the GIL and turn a panic into a `RuntimeError`.
+fn run<T: Send>(py: Python<'_>, work: impl FnOnce() -> Result<T, CoreError> + Send) -> PyResult<T> {
+    py.allow_threads(|| catch_unwind(AssertUnwindSafe(work)))
+        .map_err(|_| PyRuntimeError::new_err("internal error in mrlsp_env._core (a Rust panic); please report it"))?
+        .map_err(core_err)
+}
+
+/// A C-contiguous array read out of a Python buffer.
+struct Array<T> {
+    data: Vec<T>,
+    shape: Vec<usize>,
+}
+
+fn read_array<T: Element + Copy>(
+    py: Python<'_>,
+    name: &str,
+    obj: &PyAny,
+    dtype: &str,
+    ndim: usize,
+) -> PyResult<Array<T>> {
+    let buffer = PyBuffer::<T>::get(obj).map_err(|_| {
+        let got = obj
+            .getattr("dtype")
+            .map(|d| d.to_string())
+            .unwrap_or_else(|_| obj.get_type().name().unwrap_or("?").to_string());
+        PyTypeError::new_err(format!("{name} must be a numpy array of dtype {dtype}, got {got}"))
+    })?;
+    if buffer.dimensions() != ndim {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be {ndim}-D, got {}-D with shape {:?}",
+            buffer.dimensions(),
+            buffer.shape()
+        )));
+    }
+    if !buffer.is_c_contiguous() {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be C-contiguous; pass numpy.ascontiguousarray({name})"
+        )));
+    }
+    let data = buffer.to_vec(py)?;
+    Ok(Array { data, shape: buffer.shape().to_vec() })
+}
+
+fn grid_shape(array_shape: &[usize]) -> Shape {
+    Shape::new(array_shape[0], array_shape[1])
+}
+
+/// A fresh numpy array of `dtype` and `shape` filled from `data`.
+fn new_array<'py, T: Element + Copy>(py: Python<'py>, data: &[T], shape: &[usize], dtype: &str) -> PyResult<&'py PyAny> {
+    let numpy = py.import("numpy")?;
+    let out = numpy.call_method1("empty", (PyTuple::new(py, shape), dtype))?;
+    let buffer = PyBuffer::<T>::get(out)?;
+    buffer.copy_from_slice(py, data)?;
+    Ok(out)
+}
+
+fn read_cells(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<Vec<(usize, usize)>> {
+    let cells = read_array::<i64>(py, name, obj, "int64", 2)?;
+    if cells.shape[1] != 2 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (k, 2) of (row, col) cells, got {:?}",
+            cells.shape
+        )));
+    }
+    cells
+        .data
+        .chunks_exact(2)
+        .map(|rc| match (usize::try_from(rc[0]), usize::try_from(rc[1])) {
+            (Ok(r), Ok(c)) => Ok((r, c)),
+            _ => Err(PyIndexError::new_err(format!("{name}: cell ({}, {}) is outside the grid", rc[0], rc[1]))),
+        })
+        .collect()
+}
+
+/// distance_field(traversable, sources) -> float64[rows, cols]
+///
+/// traversable: uint8[rows, cols] C-contiguous (non-zero: passable);
+/// sources: int64[k, 2] C-contiguous (row, col) cells.
+#[pyfunction]
+fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) -> PyResult<&'py PyAny> {
+    let mask = read_array::<u8>(py, "traversable", traversable, "uint8", 2)?;
+    let cells = read_cells(py, "sources", sources)?;
+    let shape = grid_shape(&mask.shape);
+    let dist = run(py, || grid::distance_field(&mask.data, shape, &cells))?;
+    new_array(py, &dist, &mask.shape, "float64")
+}
+
+/// shortest_path(distances, row, col) -> int64[k, 2]
+#[pyfunction]
+fn shortest_path<'py>(py: Python<'py>, distances: &PyAny, row: i64, col: i64) -> PyResult<&'py PyAny> {
+    let dist = read_array::<f64>(py, "distances", distances, "float64", 2)?;
+    let (Ok(r), Ok(c)) = (usize::try_from(row), usize::try_from(col)) else {
+        return Err(PyIndexError::new_err(format!("target: cell ({row}, {col}) is outside the grid")));
+    };
+    let shape = grid_shape(&dist.shape);
+    let path = run(py, || grid::shortest_path(&dist.data, shape, (r, c)))?;
+    let flat: Vec<i64> = path.iter().flat_map(|&(r, c)| [r as i64, c as i64]).collect();
+    new_array(py, &flat, &[path.len(), 2], "int64")
+}
+
+/// inflate(occupied, radius_cells) -> uint8[rows, cols]
+#[pyfunction]
+fn inflate<'py>(py: Python<'py>, occupied: &PyAny, radius_cells: f64) -> PyResult<&'py PyAny> {
+    let occ = read_array::<u8>(py, "occupied", occupied, "uint8", 2)?;
+    let shape = grid_shape(&occ.shape);
+    let out = run(py, || grid::inflate(&occ.data, shape, radius_cells))?;
+    new_array(py, &out, &occ.shape, "uint8")
+}
+
+/// connected_components(mask, connectivity) -> (int32[rows, cols], count)
+#[pyfunction]
+fn connected_components<'py>(py: Python<'py>, mask: &PyAny, connectivity: u32) -> PyResult<(&'py PyAny, usize)> {
+    let cells = read_array::<u8>(py, "mask", mask, "uint8", 2)?;
+    let shape = grid_shape(&cells.shape);
+    let (labels, count) = run(py, || grid::connected_components(&cells.data, shape, connectivity))?;
+    Ok((new_array(py, &labels, &cells.shape, "int32")?, count))
+}
+
+/// Private Rust core of mrlsp_env; use the public wrappers in ``mrlsp_env.grid``.
+#[pymodule]
+fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(distance_field, m)?)?;
+    m.add_function(wrap_pyfunction!(shortest_path, m)?)?;
+    m.add_function(wrap_pyfunction!(inflate, m)?)?;
+    m.add_function(wrap_pyfunction!(connected_components, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,81 @@
+"""Pieces shared by the world generators: seed checks, config checks, the start rule."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Literal
+
+import numpy as np
+
+from mrlsp_env import grid
+from mrlsp_env.maps.world import FREE
+
+StartMode = Literal["midpoint", "generator"]
+START_MODES: tuple[str, ...] = ("midpoint", "generator")
+
+
+def check_seed(seed: object) -> int:
+    """Return ``seed`` as an ``int`` or raise ``TypeError``/``ValueError`` naming it."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise TypeError(f"seed must be a non-negative integer, got {type(seed).__name__} {seed!r}")
+    if seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed}")
+    return int(seed)
+
+
+def check_positive_int(name: str, value: object, minimum: int = 1) -> None:
+    """Raise a clear error unless ``value`` is an integer ``>= minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {value}")
+
+
+def check_positive_float(name: str, value: object) -> None:
+    """Raise a clear error unless ``value`` is a positive finite number."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(float(value)) or float(value) <= 0:
+        raise ValueError(f"{name} must be a positive finite number, got {value}")
+
+
+def check_start_mode(mode: object) -> None:
+    """Raise ``ValueError`` unless ``mode`` is one of :data:`START_MODES`."""
+    if mode not in START_MODES:
+        raise ValueError(f"start_mode must be one of {START_MODES}, got {mode!r}")
+
+
+def path_midpoint(
+    occupancy: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
+) -> tuple[tuple[int, int], float]:
+    """Return the midpoint (by length) of the known-map shortest path, and its heading.
+
+    This is the reference start rule: every planner starts all robots at the midpoint
+    of the shortest start-to-goal path on the true map.
+
+    Args:
+        occupancy: ``int8[rows, cols]`` true map.
+        start: ``(row, col)`` of the generator's start.
+        goal: ``(row, col)`` of the goal.
+
+    Returns:
+        ``((row, col), yaw)``: the midpoint cell and the heading [rad] along the path
+        towards the goal there.
+
+    Raises:
+        ValueError: the goal cannot be reached from the start.
+    """
+    dist = grid.distance_field(occupancy == FREE, [start])
+    if not np.isfinite(dist[goal]):
+        raise ValueError(f"goal {goal} is unreachable from start {start}")
+    path = grid.shortest_path(dist, goal)
+    along = dist[path[:, 0], path[:, 1]]
+    index = int(np.searchsorted(along, along[-1] / 2.0))
+    index = min(index, len(path) - 1)
+    row, col = (int(v) for v in path[index])
+    ahead = path[min(index + 1, len(path) - 1)]
+    behind = path[max(index - 1, 0)]
+    d_row, d_col = float(ahead[0] - behind[0]), float(ahead[1] - behind[1])
+    yaw = math.atan2(d_row, d_col) if (d_row or d_col) else 0.0
+    return (row, col), yaw
