@@ -66,8 +66,13 @@ def world_image(world: World, scale: int = 2, marker_radius_px: int | None = Non
         return col * scale + scale // 2, row * scale + scale // 2  # OpenCV wants (x, y)
 
     if world.generator_start != world.start:
-        cv2.circle(image, centre(world.cell_of(world.generator_start)), marker_radius_px,
-                   GENERATOR_START_RGB, thickness=max(1, marker_radius_px // 3))
+        cv2.circle(
+            image,
+            centre(world.cell_of(world.generator_start)),
+            marker_radius_px,
+            GENERATOR_START_RGB,
+            thickness=max(1, marker_radius_px // 3),
+        )
     cv2.circle(image, centre(world.start_cell), marker_radius_px, START_RGB, thickness=-1)
     cv2.circle(image, centre(world.goal_cell), marker_radius_px, GOAL_RGB, thickness=-1)
     return image

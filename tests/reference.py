@@ -27,7 +27,12 @@ def dijkstra(traversable: np.ndarray, sources: list[tuple[int, int]]) -> np.ndar
             continue
         for (dr, dc), step in [(o, 1.0) for o in SIDE] + [(o, math.sqrt(2)) for o in DIAGONAL]:
             nr, nc = r + dr, c + dc
-            if 0 <= nr < rows and 0 <= nc < cols and traversable[nr, nc] and d + step < dist[nr, nc]:
+            if (
+                0 <= nr < rows
+                and 0 <= nc < cols
+                and traversable[nr, nc]
+                and d + step < dist[nr, nc]
+            ):
                 dist[nr, nc] = d + step
                 heapq.heappush(heap, (d + step, (nr, nc)))
     return dist
@@ -61,7 +66,12 @@ def components(mask: np.ndarray, connectivity: int) -> tuple[np.ndarray, int]:
                     qr, qc = queue.popleft()
                     for dr, dc in offsets:
                         nr, nc = qr + dr, qc + dc
-                        if 0 <= nr < rows and 0 <= nc < cols and mask[nr, nc] and not labels[nr, nc]:
+                        if (
+                            0 <= nr < rows
+                            and 0 <= nc < cols
+                            and mask[nr, nc]
+                            and not labels[nr, nc]
+                        ):
                             labels[nr, nc] = count
                             queue.append((nr, nc))
     return labels, count

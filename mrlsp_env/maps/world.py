@@ -137,7 +137,9 @@ class World:
         if not np.isin(occupancy, (FREE, OCCUPIED)).all():
             raise ValueError("occupancy of a true map must hold only 0 (free) and 1 (occupied)")
         if not (np.isfinite(self.resolution_m) and self.resolution_m > 0):
-            raise ValueError(f"resolution_m must be a positive finite number, got {self.resolution_m}")
+            raise ValueError(
+                f"resolution_m must be a positive finite number, got {self.resolution_m}"
+            )
         object.__setattr__(self, "occupancy", occupancy)
         object.__setattr__(self, "semantic", semantic)
         object.__setattr__(self, "guide_path", guide_path)

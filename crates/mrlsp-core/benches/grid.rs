@@ -31,6 +31,10 @@ fn main() {
     time("distance_field", &mut || {
         black_box(distance_field(&free, shape, &[(250, 5)]).unwrap());
     });
+    let blocked = vec![0u8; shape.len()];
+    time("distance_field blocked", &mut || {
+        black_box(distance_field(&blocked, shape, &[(250, 5)]).unwrap());
+    });
     time("inflate r=3", &mut || {
         black_box(inflate(&occupied, shape, 3.0).unwrap());
     });

@@ -1,7 +1,6 @@
 //! Grid toolkit: distance fields, shortest paths, obstacle inflation, connected components.
 
-use std::cmp::Ordering;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::VecDeque;
 
 use crate::error::CoreError;
 
@@ -79,68 +78,127 @@ impl Shape {
     }
 }
 
-/// A heap entry ordered so that `BinaryHeap` pops the smallest distance first; ties
-/// pop the smallest cell index first, which keeps the search deterministic.
-#[derive(Clone, Copy, PartialEq)]
-struct Entry {
-    dist: f64,
-    index: usize,
+/// FIFO queue of `(distance, framed index)` entries, kept as two arrays, with a read position.
+struct Fifo {
+    keys: Vec<f64>,
+    cells: Vec<u32>,
+    head: usize,
 }
 
-impl Eq for Entry {}
+impl Fifo {
+    fn with_capacity(n: usize) -> Self {
+        Fifo { keys: Vec::with_capacity(n), cells: Vec::with_capacity(n), head: 0 }
+    }
 
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.dist.total_cmp(&self.dist).then_with(|| other.index.cmp(&self.index))
+    #[inline]
+    fn peek(&self) -> f64 {
+        self.keys.get(self.head).copied().unwrap_or(f64::INFINITY)
+    }
+
+    #[inline]
+    fn push(&mut self, key: f64, cell: usize) {
+        self.keys.push(key);
+        self.cells.push(cell as u32);
     }
 }
 
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
+/// Distance value that marks a blocked cell inside the search: below every candidate
+/// distance, so "candidate < dist" alone rejects blocked cells.
+const BLOCKED: f64 = -1.0;
 
-/// Exact 8-connected distance [cells] from the nearest source to every cell (Dijkstra).
+/// Exact 8-connected distance [cells] from the nearest source to every cell.
 ///
 /// `traversable` holds one byte per cell (non-zero: a path may pass). Sources are at
 /// distance 0 whether or not they are traversable; paths leave them into traversable
 /// cells. A diagonal step needs only its two end cells traversable (as scikit-image's
 /// `MCP_Geometric`). Unreachable cells are `f64::INFINITY`.
 pub fn distance_field(traversable: &[u8], shape: Shape, sources: &[(usize, usize)]) -> Result<Vec<f64>, CoreError> {
+    let mut out = vec![0.0; traversable.len()];
+    distance_field_into(traversable, shape, sources, &mut out)?;
+    Ok(out)
+}
+
+/// [`distance_field`] written into `out` (length `rows * cols`), which it overwrites.
+///
+/// This is Dijkstra's algorithm with the priority queue replaced by one FIFO queue per
+/// step cost (1 and `sqrt(2)`, plus one for the sources): cells leave the search in
+/// order of distance, so each queue receives non-decreasing keys and the smallest head
+/// of the queues is the global minimum. That makes it exact and linear in the cells.
+pub fn distance_field_into(
+    traversable: &[u8],
+    shape: Shape,
+    sources: &[(usize, usize)],
+    out: &mut [f64],
+) -> Result<(), CoreError> {
     shape.check_len("traversable", traversable.len())?;
+    shape.check_len("out", out.len())?;
     if sources.is_empty() {
         return Err(CoreError::invalid("sources", "needs at least one (row, col) cell"));
     }
     for &(row, col) in sources {
         shape.check_cell("sources", row, col)?;
     }
-    let mut dist = vec![f64::INFINITY; shape.len()];
-    let mut heap = BinaryHeap::with_capacity(1024);
-    for &(row, col) in sources {
-        let index = shape.index(row, col);
-        dist[index] = 0.0;
-        heap.push(Entry { dist: 0.0, index });
+    let width = shape.cols + 2;
+    let framed_len = (shape.rows + 2) * width;
+    if framed_len > u32::MAX as usize {
+        return Err(CoreError::invalid("traversable", "has too many cells (at most about 4e9)"));
     }
-    while let Some(Entry { dist: d, index }) = heap.pop() {
-        if d > dist[index] {
+    // The search runs on a copy framed by one ring of blocked cells, so no neighbour
+    // needs a bounds check and one comparison both rejects blocked cells and relaxes.
+    let mut dist = vec![BLOCKED; framed_len];
+    for row in 0..shape.rows {
+        let src = &traversable[row * shape.cols..(row + 1) * shape.cols];
+        let dst = &mut dist[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
+        for (d, &s) in dst.iter_mut().zip(src) {
+            if s != 0 {
+                *d = f64::INFINITY;
+            }
+        }
+    }
+    let w = width as isize;
+    let side = [-w, -1, 1, w];
+    let diagonal = [-w - 1, -w + 1, w - 1, w + 1];
+    let mut queues = [Fifo::with_capacity(sources.len()), Fifo::with_capacity(4096), Fifo::with_capacity(4096)];
+    for &(row, col) in sources {
+        let cell = (row + 1) * width + col + 1;
+        dist[cell] = 0.0;
+        queues[0].push(0.0, cell);
+    }
+    loop {
+        let (d0, d1, d2) = (queues[0].peek(), queues[1].peek(), queues[2].peek());
+        let which = if d0 <= d1 && d0 <= d2 {
+            0
+        } else if d1 <= d2 {
+            1
+        } else {
+            2
+        };
+        let queue = &mut queues[which];
+        let Some(&d) = queue.keys.get(queue.head) else { break };
+        let cell = queue.cells[queue.head] as usize;
+        queue.head += 1;
+        if d > dist[cell] {
             continue;
         }
-        let (row, col) = (index / shape.cols, index % shape.cols);
-        for &(d_row, d_col, step) in &NEIGHBOURS_8 {
-            let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
-            let next = shape.index(r, c);
-            if traversable[next] == 0 {
-                continue;
-            }
-            let candidate = d + step;
-            if candidate < dist[next] {
-                dist[next] = candidate;
-                heap.push(Entry { dist: candidate, index: next });
+        for (steps, cost, target) in [(&side, 1.0, 1), (&diagonal, DIAGONAL_COST, 2)] {
+            let candidate = d + cost;
+            for &offset in steps {
+                let next = (cell as isize + offset) as usize;
+                if candidate < dist[next] {
+                    dist[next] = candidate;
+                    queues[target].push(candidate, next);
+                }
             }
         }
     }
-    Ok(dist)
+    for row in 0..shape.rows {
+        let src = &dist[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
+        for (o, &d) in out[row * shape.cols..(row + 1) * shape.cols].iter_mut().zip(src) {
+            // Blocked cells that are sources keep 0; other blocked cells are unreachable.
+            *o = if d == BLOCKED { f64::INFINITY } else { d };
+        }
+    }
+    Ok(())
 }
 
 /// A shortest path that ends at `target`, read off a distance field by descent.

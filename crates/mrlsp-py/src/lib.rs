@@ -69,10 +69,14 @@ fn grid_shape(array_shape: &[usize]) -> Shape {
     Shape::new(array_shape[0], array_shape[1])
 }
 
+/// A fresh, uninitialised numpy array of `dtype` and `shape`.
+fn empty_array<'py>(py: Python<'py>, shape: &[usize], dtype: &str) -> PyResult<&'py PyAny> {
+    py.import("numpy")?.call_method1("empty", (PyTuple::new(py, shape), dtype))
+}
+
 /// A fresh numpy array of `dtype` and `shape` filled from `data`.
 fn new_array<'py, T: Element + Copy>(py: Python<'py>, data: &[T], shape: &[usize], dtype: &str) -> PyResult<&'py PyAny> {
-    let numpy = py.import("numpy")?;
-    let out = numpy.call_method1("empty", (PyTuple::new(py, shape), dtype))?;
+    let out = empty_array(py, shape, dtype)?;
     let buffer = PyBuffer::<T>::get(out)?;
     buffer.copy_from_slice(py, data)?;
     Ok(out)
@@ -105,8 +109,17 @@ fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) ->
     let mask = read_array::<u8>(py, "traversable", traversable, "uint8", 2)?;
     let cells = read_cells(py, "sources", sources)?;
     let shape = grid_shape(&mask.shape);
-    let dist = run(py, || grid::distance_field(&mask.data, shape, &cells))?;
-    new_array(py, &dist, &mask.shape, "float64")
+    // Written straight into the numpy array: one fresh buffer instead of two copies.
+    let out = empty_array(py, &mask.shape, "float64")?;
+    let buffer = PyBuffer::<f64>::get(out)?;
+    let cells_out = buffer
+        .as_mut_slice(py)
+        .ok_or_else(|| PyRuntimeError::new_err("numpy.empty returned a read-only array"))?;
+    // SAFETY: `Cell<f64>` has the layout of `f64`, and the array was created just above
+    // and is not yet visible to any Python code, so this is the only reference to it.
+    let dist = unsafe { std::slice::from_raw_parts_mut(cells_out.as_ptr() as *mut f64, cells_out.len()) };
+    run(py, || grid::distance_field_into(&mask.data, shape, &cells, dist))?;
+    Ok(out)
 }
 
 /// shortest_path(distances, row, col) -> int64[k, 2]

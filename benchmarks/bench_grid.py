@@ -1,0 +1,211 @@
+"""Time the Rust distance field against scipy, and world generation, side by side.
+
+Run::
+
+    python -m benchmarks.bench_grid
+
+It writes ``benchmarks/results/grid.json`` and ``benchmarks/results/grid.md`` (with the
+command, the commit and the machine). Both timings of a pair run in the same process,
+interleaved, so a busy machine slows both alike: compare the ratios.
+
+The reference is ``scipy.sparse.csgraph.dijkstra`` on the explicit 8-connected grid
+graph (:mod:`benchmarks.baselines`); it is timed with and without building the graph.
+scikit-image's ``MCP_Geometric`` (the authors' choice) is timed too when installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import scipy
+from scipy.sparse.csgraph import dijkstra
+
+from benchmarks.baselines import distance_field_scipy, grid_graph
+from mrlsp_env import __version__, grid
+from mrlsp_env.io import atomic_write_json, atomic_write_text
+from mrlsp_env.maps import WORLD_KINDS, generate
+from mrlsp_env.maps.world import FREE
+
+RESULTS = Path(__file__).resolve().parent / "results"
+#: Training seeds (never the test maps 2000-2099).
+SEEDS = range(1000, 1020)
+
+
+def _times(fn: Callable[[], object], repeats: int) -> list[float]:
+    out = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - start)
+    return out
+
+
+def _interleaved(fns: dict[str, Callable[[], object]], repeats: int) -> dict[str, list[float]]:
+    """Time each function ``repeats`` times, alternating between them."""
+    for fn in fns.values():  # warm-up: imports, caches
+        fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            times[name].extend(_times(fn, 1))
+    return times
+
+
+def _stats(samples: list[float]) -> dict[str, float]:
+    return {
+        "median_ms": 1e3 * statistics.median(samples),
+        "min_ms": 1e3 * min(samples),
+        "mean_ms": 1e3 * statistics.fmean(samples),
+        "n": len(samples),
+    }
+
+
+def bench_distance_field(repeats: int) -> dict[str, object]:
+    """Rust vs scipy on the full-size office grid of a training seed."""
+    world = generate("office", SEEDS[0])
+    free = world.occupancy == FREE
+    sources = np.array([world.start_cell], dtype=np.int64)
+    graph = grid_graph(free, sources)
+    flat = int(sources[0, 0] * free.shape[1] + sources[0, 1])
+    fns: dict[str, Callable[[], object]] = {
+        "rust": lambda: grid.distance_field(free, sources),
+        "scipy_graph_and_dijkstra": lambda: distance_field_scipy(free, sources),
+        "scipy_dijkstra_only": lambda: dijkstra(graph, directed=True, indices=flat),
+    }
+    try:
+        from skimage.graph import MCP_Geometric
+
+        costs = np.where(free, 1.0, np.inf)
+        fns["skimage_mcp_geometric"] = lambda: MCP_Geometric(costs).find_costs([tuple(sources[0])])
+    except ImportError:
+        pass
+    rust = grid.distance_field(free, sources)
+    ref = distance_field_scipy(free, sources)
+    finite = np.isfinite(ref)
+    assert np.array_equal(np.isfinite(rust), finite)
+    max_error = float(np.abs(rust[finite] - ref[finite]).max())
+    times = _interleaved(fns, repeats)
+    stats = {name: _stats(samples) for name, samples in times.items()}
+    rust_ms = stats["rust"]["median_ms"]
+    return {
+        "grid_shape": list(free.shape),
+        "seed": SEEDS[0],
+        "max_abs_difference_cells": max_error,
+        "timings": stats,
+        "speedup_vs": {
+            name: s["median_ms"] / rust_ms for name, s in stats.items() if name != "rust"
+        },
+    }
+
+
+def bench_generation(seeds: Sequence[int]) -> dict[str, object]:
+    """Seconds per world for each generator at full size."""
+    out: dict[str, object] = {}
+    for kind in WORLD_KINDS:
+        generate(kind, seeds[0])
+        samples = []
+        for seed in seeds:
+            samples.extend(_times(lambda kind=kind, seed=seed: generate(kind, seed), 1))
+        out[kind] = {
+            **_stats(samples),
+            "max_ms": 1e3 * max(samples),
+            "seeds": [seeds[0], seeds[-1]],
+        }
+    return out
+
+
+def _git_commit() -> str:
+    try:
+        root = Path(__file__).resolve().parents[1]
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        return commit + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _markdown(result: dict) -> str:
+    df = result["distance_field"]
+    lines = [
+        "# Grid toolkit and world generation benchmark",
+        "",
+        f"Command: `{result['command']}`  ",
+        f"Commit: `{result['commit']}`, date {result['date']}  ",
+        f"Machine: {result['machine']}",
+        "",
+        f"## Distance field on the full office grid ({df['grid_shape'][0]} x {df['grid_shape'][1]},"
+        f" seed {df['seed']})",
+        "",
+        "| implementation | median [ms] | min [ms] | Rust speed-up |",
+        "|---|---:|---:|---:|",
+    ]
+    for name, s in df["timings"].items():
+        speedup = df["speedup_vs"].get(name)
+        lines.append(
+            f"| {name} | {s['median_ms']:.2f} | {s['min_ms']:.2f} | "
+            f"{'1.0 (this)' if speedup is None else f'{speedup:.1f}x'} |"
+        )
+    lines += [
+        "",
+        f"Largest difference between Rust and scipy: {df['max_abs_difference_cells']:.2e} cells.",
+        "",
+        "## World generation at full size (seconds per world)",
+        "",
+        "| world | median [ms] | mean [ms] | max [ms] | seeds |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for kind, s in result["generation"].items():
+        lines.append(
+            f"| {kind} | {s['median_ms']:.1f} | {s['mean_ms']:.1f} | {s['max_ms']:.1f} |"
+            f" {s['seeds'][0]}-{s['seeds'][1]} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark and write its results; returns the exit code."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=20, help="timings per implementation")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    args = parser.parse_args(argv)
+    result = {
+        "command": "python -m benchmarks.bench_grid"
+        + "".join(f" {a}" for a in (argv or sys.argv[1:])),
+        "commit": _git_commit(),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs,"
+        f" Python {platform.python_version()}, numpy {np.__version__},"
+        f" scipy {scipy.__version__}, mrlsp-env {__version__}",
+        "distance_field": bench_distance_field(args.repeats),
+        "generation": bench_generation(list(SEEDS)),
+    }
+    atomic_write_json(args.out / "grid.json", result)
+    atomic_write_text(args.out / "grid.md", _markdown(result))
+    sys.stdout.write(_markdown(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

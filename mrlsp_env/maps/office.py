@@ -1,0 +1,708 @@
+"""Office floorplan: straight hallways lined with rooms, connecting rooms that make loops.
+
+This is the office world of DESIGN.md section 3, after the reference generator "office2"
+of Khanal and Stein (ICRA 2023), itself after Stein et al. (LSP, CoRL 2018) (ref). The
+default is a 500 x 300 grid of 0.5 m cells (250 m x 150 m). The generator works in five
+stages, all driven by one ``numpy`` generator seeded with ``seed``:
+
+1. Hallway network. Up to ``max_hallways`` straight one-cell lines, each grown from a
+   random interior point (inside the boundary margin) in a random axis direction up to
+   the boundary margin. A candidate is accepted only if it crosses exactly one accepted
+   line and keeps more than ``min_hallway_spacing_cells`` (Chebyshev) from every line it
+   does not cross. So the network stays connected, parallel hallways that run side by
+   side are more than the spacing apart, no hallway ends just short of another, and the
+   hallways alone form a tree (the reference redraws its lines until the inflated
+   hallways hold no loop; rejecting one candidate at a time is the same rule, cheaper).
+   The lines are then dilated to ``hallway_width_cells`` (:attr:`Semantic.HALLWAY`).
+2. Connecting rooms. Between two parallel hallways whose centrelines are
+   ``connecting_distance_min_cells`` to ``connecting_distance_max_cells`` apart, up to
+   ``max_connecting_rooms_per_pair`` rooms fill the gap, with one door onto each
+   hallway. They are the loops of the floorplan.
+3. Rooms. An end room caps each end of every hallway where it fits, its door centred
+   on the hallway's end (as the reference). Then rooms of depth ``room_depth_cells`` and
+   random length line both sides of every hallway, one wall away from it; neighbours
+   share one wall. Each has one door of ``door_width_cells`` in its hallway-facing wall,
+   ``door_corner_gap_cells`` from one of its corners, placed only where the hallway runs
+   alongside so the door opens fully into it. No room overlaps a hallway, a room or the
+   wall ring of either.
+4. Tables (:attr:`Semantic.CLUTTER`): up to ``max_tables_per_room`` per room, sides from
+   ``table_sides_cells``, at least ``table_clearance_cells`` free cells from the walls
+   and not touching each other, so every room stays connected.
+5. Walls and poses. Occupied cells 8-adjacent to hallway or door cells become
+   :attr:`Semantic.HALLWAY_WALL`, those adjacent only to room cells
+   :attr:`Semantic.ROOM_WALL`; the rest stays :attr:`Semantic.OUTSIDE`. Free space is
+   one 8-connected component by construction; any pocket that is not (none is known) is
+   filled. Start and goal are two free cells, preferably ``start_goal_clearance_cells``
+   from obstacles, at least ``min_start_goal_path_cells`` apart by shortest path; the
+   start rule of ``start_mode`` then places the robots.
+
+Example:
+    >>> from mrlsp_env.maps import office
+    >>> world = office.generate(0, office.OfficeConfig.small())
+    >>> world.shape
+    (64, 48)
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrlsp_env import grid
+from mrlsp_env.maps.common import (
+    StartMode,
+    check_positive_float,
+    check_positive_int,
+    check_seed,
+    check_start_mode,
+    path_midpoint,
+)
+from mrlsp_env.maps.world import FREE, Pose, Semantic, World, occupancy_from_semantic
+
+__all__ = ["OfficeConfig", "generate"]
+
+# Bounded retries, so that generation always ends. They are not config fields because
+# they change no property of the worlds, only how hard the generator tries.
+_LAYOUT_ATTEMPTS = 10
+"""Whole layouts drawn before giving up on a start-goal pair that is far enough apart."""
+_START_ATTEMPTS = 10
+"""Start cells drawn per layout, each with a distance field to look for a far goal."""
+_CONNECTING_ATTEMPTS = 20
+"""Random positions tried for each connecting room."""
+
+Rect = tuple[int, int, int, int]
+"""``(row0, row1, col0, col1)``: a half-open block of grid cells."""
+
+
+@dataclass(frozen=True)
+class OfficeConfig:
+    """Parameters of the office floorplan generator.
+
+    The defaults reproduce the reference "office2" floorplan (DESIGN.md section 3):
+    500 x 300 cells at 0.5 m. Use :meth:`small` for an office of a few dozen cells for
+    fast tests. Every length is in grid cells.
+
+    Attributes:
+        rows: Grid rows [cells].
+        cols: Grid columns [cells].
+        resolution_m: Cell size [m].
+        max_hallways: Most straight hallways in the network (fewer when candidates
+            keep being rejected).
+        hallway_tries: Candidate hallway lines drawn before the network is final.
+        boundary_margin_cells: Hallway centrelines stay this far inside the grid edge
+            [cells]; the margin holds the rooms of hallways near the edge. Must be at
+            least ``hallway_width_cells // 2 + wall_thickness_cells`` so that
+            hallways keep an outer wall.
+        min_hallway_spacing_cells: Hallway centrelines that do not cross are more than
+            this far apart (Chebyshev distance between the lines) [cells]. At least
+            ``hallway_width_cells``, so that hallways never merge.
+        hallway_width_cells: Width of every hallway [cells]; odd, since each hallway
+            is a one-cell line dilated by the same amount on both sides.
+        room_depth_cells: Depth of the rooms along hallways, from the hallway-facing
+            wall to the back wall [cells].
+        room_length_min_cells: Shortest room along its hallway [cells]; at least
+            ``door_width_cells + door_corner_gap_cells`` so the door fits.
+        room_length_max_cells: Longest room along its hallway [cells].
+        wall_thickness_cells: Thickness of walls between hallways and rooms and
+            between neighbouring rooms [cells].
+        door_width_cells: Width of every door [cells].
+        door_corner_gap_cells: Wall left between a door and the nearer room corner
+            [cells]; may be 0.
+        connecting_distance_min_cells: Least centreline distance of two parallel
+            hallways that get connecting rooms between them [cells]. More than
+            ``hallway_width_cells + 2 * wall_thickness_cells`` so the room is at
+            least one cell deep.
+        connecting_distance_max_cells: Greatest such distance [cells].
+        max_connecting_rooms_per_pair: Most connecting rooms between one pair of
+            hallways; 0 gives an office without loops.
+        max_tables_per_room: Tables tried per room; may be 0.
+        table_sides_cells: Side lengths a table may have, drawn for each side
+            independently [cells].
+        table_clearance_cells: Least number of free cells between a table and the
+            room's walls [cells], at least 1 so tables never cut a room apart.
+        min_start_goal_path_cells: Least shortest-path length from the generator's
+            start to the goal, on the free cells [cells].
+        start_goal_clearance_cells: Start and goal are drawn from free cells farther
+            than this from every obstacle when there are any [cells]; may be 0.
+        start_mode: ``"midpoint"`` (reference start rule, the default): robots start
+            at the midpoint of the known-map shortest path from the generator's start
+            to the goal, heading along it. ``"generator"``: robots start at the
+            generator's start.
+    """
+
+    rows: int = 500
+    cols: int = 300
+    resolution_m: float = 0.5
+    max_hallways: int = 5
+    hallway_tries: int = 1000
+    boundary_margin_cells: int = 30
+    min_hallway_spacing_cells: int = 30
+    hallway_width_cells: int = 11
+    room_depth_cells: int = 20
+    room_length_min_cells: int = 25
+    room_length_max_cells: int = 34
+    wall_thickness_cells: int = 1
+    door_width_cells: int = 8
+    door_corner_gap_cells: int = 1
+    connecting_distance_min_cells: int = 40
+    connecting_distance_max_cells: int = 60
+    max_connecting_rooms_per_pair: int = 2
+    max_tables_per_room: int = 2
+    table_sides_cells: tuple[int, ...] = (4, 6, 8)
+    table_clearance_cells: int = 3
+    min_start_goal_path_cells: float = 150.0
+    start_goal_clearance_cells: int = 2
+    start_mode: StartMode = "midpoint"
+
+    def __post_init__(self) -> None:
+        """Validate every field; raise ``TypeError``/``ValueError`` naming the field."""
+        for name in (
+            "rows",
+            "cols",
+            "max_hallways",
+            "hallway_tries",
+            "boundary_margin_cells",
+            "min_hallway_spacing_cells",
+            "hallway_width_cells",
+            "room_depth_cells",
+            "room_length_min_cells",
+            "room_length_max_cells",
+            "wall_thickness_cells",
+            "door_width_cells",
+            "connecting_distance_min_cells",
+            "connecting_distance_max_cells",
+            "table_clearance_cells",
+        ):
+            check_positive_int(name, getattr(self, name))
+        for name in (
+            "door_corner_gap_cells",
+            "max_connecting_rooms_per_pair",
+            "max_tables_per_room",
+            "start_goal_clearance_cells",
+        ):
+            check_positive_int(name, getattr(self, name), minimum=0)
+        check_positive_float("resolution_m", self.resolution_m)
+        check_positive_float("min_start_goal_path_cells", self.min_start_goal_path_cells)
+        check_start_mode(self.start_mode)
+        self._check_tables()
+        self._check_geometry()
+
+    def _check_tables(self) -> None:
+        sides = self.table_sides_cells
+        if not isinstance(sides, tuple):
+            raise TypeError(
+                f"table_sides_cells must be a tuple of integers, got {type(sides).__name__}"
+                f" {sides!r}; write e.g. (4, 6, 8)"
+            )
+        if not sides:
+            raise ValueError("table_sides_cells must hold at least one side length")
+        for side in sides:
+            if isinstance(side, bool) or not isinstance(side, numbers.Integral):
+                raise TypeError(f"table_sides_cells must hold integers, got {side!r}")
+            if side < 1:
+                raise ValueError(f"table_sides_cells must be at least 1, got {side}")
+
+    def _check_geometry(self) -> None:
+        """Check that the sizes fit together; each message names the fields involved."""
+        width = self.hallway_width_cells
+        if width % 2 == 0:
+            raise ValueError(f"hallway_width_cells must be odd, got {width}")
+        if width >= min(self.rows, self.cols):
+            raise ValueError(
+                f"hallway_width_cells ({width}) must be smaller than the map "
+                f"({self.rows} x {self.cols} rows x cols)"
+            )
+        least_margin = width // 2 + self.wall_thickness_cells
+        if self.boundary_margin_cells < least_margin:
+            raise ValueError(
+                f"boundary_margin_cells ({self.boundary_margin_cells}) must be at least "
+                f"hallway_width_cells // 2 + wall_thickness_cells = {least_margin}"
+            )
+        if 2 * self.boundary_margin_cells >= min(self.rows, self.cols):
+            raise ValueError(
+                f"boundary_margin_cells ({self.boundary_margin_cells}) leaves no room for "
+                f"hallways: it must be less than half of min(rows, cols) = "
+                f"{min(self.rows, self.cols)}"
+            )
+        if self.min_hallway_spacing_cells < width:
+            raise ValueError(
+                f"min_hallway_spacing_cells ({self.min_hallway_spacing_cells}) must be at "
+                f"least hallway_width_cells ({width}), or hallways could merge"
+            )
+        if self.room_length_min_cells > self.room_length_max_cells:
+            raise ValueError(
+                f"room_length_min_cells ({self.room_length_min_cells}) must not exceed "
+                f"room_length_max_cells ({self.room_length_max_cells})"
+            )
+        door_span = self.door_width_cells + self.door_corner_gap_cells
+        if self.room_length_min_cells < door_span:
+            raise ValueError(
+                f"room_length_min_cells ({self.room_length_min_cells}) must be at least "
+                f"door_width_cells + door_corner_gap_cells = {door_span}, or doors do not fit"
+            )
+        if self.connecting_distance_min_cells > self.connecting_distance_max_cells:
+            raise ValueError(
+                f"connecting_distance_min_cells ({self.connecting_distance_min_cells}) must "
+                f"not exceed connecting_distance_max_cells "
+                f"({self.connecting_distance_max_cells})"
+            )
+        least_gap = width + 2 * self.wall_thickness_cells + 1
+        if self.connecting_distance_min_cells < least_gap:
+            raise ValueError(
+                f"connecting_distance_min_cells ({self.connecting_distance_min_cells}) must "
+                f"be at least hallway_width_cells + 2 * wall_thickness_cells + 1 = "
+                f"{least_gap}"
+            )
+
+    @classmethod
+    def small(cls, start_mode: StartMode = "midpoint") -> OfficeConfig:
+        """Return a 64 x 48 cell office with scaled hallways, rooms and doors, for tests.
+
+        Args:
+            start_mode: See :attr:`start_mode`.
+        """
+        return cls(
+            rows=64,
+            cols=48,
+            max_hallways=5,
+            boundary_margin_cells=12,
+            min_hallway_spacing_cells=10,
+            hallway_width_cells=5,
+            room_depth_cells=8,
+            room_length_min_cells=9,
+            room_length_max_cells=12,
+            door_width_cells=3,
+            connecting_distance_min_cells=14,
+            connecting_distance_max_cells=22,
+            table_sides_cells=(2, 4),
+            table_clearance_cells=2,
+            min_start_goal_path_cells=30.0,
+            start_goal_clearance_cells=1,
+            start_mode=start_mode,
+        )
+
+
+@dataclass(frozen=True)
+class _Hallway:
+    """A hallway's one-cell centreline.
+
+    Attributes:
+        horizontal: True for a line along a row, False for one along a column.
+        fixed: Row (horizontal) or column (vertical) of the line.
+        lo: First cell along the line (column or row).
+        hi: Last cell along the line, inclusive.
+    """
+
+    horizontal: bool
+    fixed: int
+    lo: int
+    hi: int
+
+    def box(self) -> tuple[int, int, int, int]:
+        """Return the line's cells as inclusive ``(row0, row1, col0, col1)``."""
+        if self.horizontal:
+            return self.fixed, self.fixed, self.lo, self.hi
+        return self.lo, self.hi, self.fixed, self.fixed
+
+    def rect(self, along0: int, along1: int, across0: int, across1: int) -> Rect:
+        """Return the grid rect of a block given along and across the hallway."""
+        if self.horizontal:
+            return across0, across1, along0, along1
+        return along0, along1, across0, across1
+
+
+def _line_gap(a: _Hallway, b: _Hallway) -> int:
+    """Chebyshev distance between two lines' cells: 0 where they cross or overlap."""
+    ar0, ar1, ac0, ac1 = a.box()
+    br0, br1, bc0, bc1 = b.box()
+    d_row = max(0, ar0 - br1, br0 - ar1)
+    d_col = max(0, ac0 - bc1, bc0 - ac1)
+    return max(d_row, d_col)
+
+
+def _hallways(rng: np.random.Generator, cfg: OfficeConfig) -> list[_Hallway]:
+    """Grow the hallway centrelines (stage 1 of the module docstring)."""
+    margin = cfg.boundary_margin_cells
+    last_row, last_col = cfg.rows - 1 - margin, cfg.cols - 1 - margin
+    # A stub shorter than a room cannot hold one, so it only adds a dead end.
+    min_length = cfg.room_length_min_cells
+    accepted: list[_Hallway] = []
+    for _ in range(cfg.hallway_tries):
+        if len(accepted) >= cfg.max_hallways:
+            break
+        row = int(rng.integers(margin, last_row + 1))
+        col = int(rng.integers(margin, last_col + 1))
+        direction = int(rng.integers(4))
+        if direction == 0:  # up
+            cand = _Hallway(False, col, margin, row)
+        elif direction == 1:  # down
+            cand = _Hallway(False, col, row, last_row)
+        elif direction == 2:  # left
+            cand = _Hallway(True, row, margin, col)
+        else:  # right
+            cand = _Hallway(True, row, col, last_col)
+        if cand.hi - cand.lo + 1 < min_length:
+            continue
+        crossings = 0
+        for other in accepted:
+            gap = _line_gap(cand, other)
+            if gap == 0 and cand.horizontal != other.horizontal:
+                crossings += 1
+            elif gap <= cfg.min_hallway_spacing_cells:
+                break
+        else:
+            # Exactly one crossing keeps the network one tree: connected, no loops.
+            if not accepted or crossings == 1:
+                accepted.append(cand)
+    return accepted
+
+
+def _sl(rect: Rect) -> tuple[slice, slice]:
+    return slice(rect[0], rect[1]), slice(rect[2], rect[3])
+
+
+_Door = tuple[Rect, Rect]
+"""``(door, outside)``: a door block in a wall and the hallway strip it must open onto."""
+
+
+def _place_room(semantic: np.ndarray, room: Rect, doors: list[list[_Door]], wall: int) -> bool:
+    """Paint ``room`` and one door from each option list, if they fit; say whether.
+
+    The room fits when its wall ring lies inside the grid and holds no hallway, room
+    or door, and each list of door options has one (tried in order) whose outside strip
+    is all hallway.
+    """
+    rows, cols = semantic.shape
+    r0, r1, c0, c1 = room
+    ring = (r0 - wall, r1 + wall, c0 - wall, c1 + wall)
+    if ring[0] < 0 or ring[2] < 0 or ring[1] > rows or ring[3] > cols:
+        return False
+    if semantic[_sl(ring)].any():
+        return False
+    chosen: list[Rect] = []
+    for options in doors:
+        for door, outside in options:
+            if (semantic[_sl(outside)] == Semantic.HALLWAY).all():
+                chosen.append(door)
+                break
+        else:
+            return False
+    semantic[_sl(room)] = Semantic.ROOM
+    for door in chosen:
+        semantic[_sl(door)] = Semantic.DOOR
+    return True
+
+
+def _corner_doors(
+    hall: _Hallway,
+    along0: int,
+    along1: int,
+    door_across: tuple[int, int],
+    outside_across: tuple[int, int],
+    cfg: OfficeConfig,
+    far_first: bool,
+) -> list[_Door]:
+    """Return the two door options near the corners of a wall along ``hall``."""
+    gap, width = cfg.door_corner_gap_cells, cfg.door_width_cells
+    spans = [(along0 + gap, along0 + gap + width), (along1 - gap - width, along1 - gap)]
+    if far_first:
+        spans.reverse()
+    return [
+        (hall.rect(a0, a1, *door_across), hall.rect(a0, a1, *outside_across)) for a0, a1 in spans
+    ]
+
+
+def _connecting_rooms(
+    rng: np.random.Generator, semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeConfig
+) -> list[Rect]:
+    """Fill gaps between close parallel hallways with two-door rooms (stage 2)."""
+    half, wall = cfg.hallway_width_cells // 2, cfg.wall_thickness_cells
+    rooms: list[Rect] = []
+    for i, first in enumerate(halls):
+        for second in halls[i + 1 :]:
+            if first.horizontal != second.horizontal:
+                continue
+            near, far = sorted((first, second), key=lambda h: h.fixed)
+            distance = far.fixed - near.fixed
+            if not (
+                cfg.connecting_distance_min_cells <= distance <= cfg.connecting_distance_max_cells
+            ):
+                continue
+            # Along-range where both hallways run, so both doors can open onto them.
+            along_lo = max(near.lo, far.lo) - half
+            along_hi = min(near.hi, far.hi) + half
+            near_door = (near.fixed + half + 1, near.fixed + half + 1 + wall)
+            near_out = (near.fixed + half, near.fixed + half + 1)
+            far_door = (far.fixed - half - wall, far.fixed - half)
+            far_out = (far.fixed - half, far.fixed - half + 1)
+            across = (near_door[1], far_door[0])
+            for _ in range(cfg.max_connecting_rooms_per_pair):
+                for _ in range(_CONNECTING_ATTEMPTS):
+                    length = int(
+                        rng.integers(cfg.room_length_min_cells, cfg.room_length_max_cells + 1)
+                    )
+                    if along_hi - along_lo + 1 < length:
+                        break
+                    a0 = int(rng.integers(along_lo, along_hi - length + 2))
+                    flips = rng.integers(2, size=2)
+                    room = near.rect(a0, a0 + length, *across)
+                    doors = [
+                        _corner_doors(
+                            near, a0, a0 + length, near_door, near_out, cfg, bool(flips[0])
+                        ),
+                        _corner_doors(far, a0, a0 + length, far_door, far_out, cfg, bool(flips[1])),
+                    ]
+                    if _place_room(semantic, room, doors, wall):
+                        rooms.append(room)
+                        break
+    return rooms
+
+
+def _end_rooms(
+    rng: np.random.Generator, semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeConfig
+) -> list[Rect]:
+    """Cap hallway ends with rooms whose door is centred on the hallway's end (stage 3)."""
+    half, wall, depth = cfg.hallway_width_cells // 2, cfg.wall_thickness_cells, cfg.room_depth_cells
+    width = cfg.door_width_cells
+    rooms: list[Rect] = []
+    for hall in halls:
+        # (outside strip, door, room) along the hallway, beyond its low and its high end.
+        ends = (
+            (
+                (hall.lo - half, hall.lo - half + 1),
+                (hall.lo - half - wall, hall.lo - half),
+                (hall.lo - half - wall - depth, hall.lo - half - wall),
+            ),
+            (
+                (hall.hi + half, hall.hi + half + 1),
+                (hall.hi + half + 1, hall.hi + half + 1 + wall),
+                (hall.hi + half + 1 + wall, hall.hi + half + 1 + wall + depth),
+            ),
+        )
+        door_across = (hall.fixed - width // 2, hall.fixed - width // 2 + width)
+        for out_along, door_along, room_along in ends:
+            length = int(rng.integers(cfg.room_length_min_cells, cfg.room_length_max_cells + 1))
+            across0 = hall.fixed - length // 2
+            room = hall.rect(*room_along, across0, across0 + length)
+            door = (hall.rect(*door_along, *door_across), hall.rect(*out_along, *door_across))
+            if _place_room(semantic, room, [[door]], wall):
+                rooms.append(room)
+    return rooms
+
+
+def _side_rooms(
+    rng: np.random.Generator, semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeConfig
+) -> list[Rect]:
+    """Line both sides of every hallway with rooms that share walls (stage 3)."""
+    half, wall, depth = cfg.hallway_width_cells // 2, cfg.wall_thickness_cells, cfg.room_depth_cells
+    rooms: list[Rect] = []
+    for hall in halls:
+        before = (hall.fixed - half - wall, hall.fixed - half)
+        after = (hall.fixed + half + 1, hall.fixed + half + 1 + wall)
+        sides = (
+            (before, (before[0] - depth, before[0]), (hall.fixed - half, hall.fixed - half + 1)),
+            (after, (after[1], after[1] + depth), (hall.fixed + half, hall.fixed + half + 1)),
+        )
+        # Rooms may overhang the hallway's ends as long as their door opens onto it.
+        start = hall.lo - half - cfg.room_length_max_cells
+        stop = hall.hi + half
+        count = stop - start + 1
+        for door_across, room_across, out_across in sides:
+            lengths = rng.integers(cfg.room_length_min_cells, cfg.room_length_max_cells + 1, count)
+            flips = rng.integers(2, size=count)
+            a0 = start
+            while a0 <= stop:
+                k = a0 - start
+                length = int(lengths[k])
+                room = hall.rect(a0, a0 + length, *room_across)
+                doors = [
+                    _corner_doors(
+                        hall, a0, a0 + length, door_across, out_across, cfg, bool(flips[k])
+                    )
+                ]
+                if _place_room(semantic, room, doors, wall):
+                    rooms.append(room)
+                    # The next room shares this room's end wall.
+                    a0 += length + wall
+                else:
+                    a0 += 1
+    return rooms
+
+
+def _tables(
+    rng: np.random.Generator, semantic: np.ndarray, rooms: list[Rect], cfg: OfficeConfig
+) -> None:
+    """Put tables in the rooms, clear of the walls and of each other (stage 4)."""
+    sides = np.asarray(cfg.table_sides_cells, dtype=np.int64)
+    clear = cfg.table_clearance_cells
+    for r0, r1, c0, c1 in rooms:
+        for _ in range(cfg.max_tables_per_room):
+            height, width = (int(v) for v in rng.choice(sides, size=2))
+            row_hi, col_hi = r1 - clear - height, c1 - clear - width
+            if row_hi < r0 + clear or col_hi < c0 + clear:
+                continue
+            row = int(rng.integers(r0 + clear, row_hi + 1))
+            col = int(rng.integers(c0 + clear, col_hi + 1))
+            # One free cell around each table keeps two tables from merging into one.
+            around = semantic[row - 1 : row + height + 1, col - 1 : col + width + 1]
+            if (around == Semantic.CLUTTER).any():
+                continue
+            semantic[row : row + height, col : col + width] = Semantic.CLUTTER
+
+
+def _fill_unreachable(semantic: np.ndarray, halls: list[_Hallway]) -> None:
+    """Turn free cells that cannot reach the hallways into solid space.
+
+    The construction keeps free space connected (each room opens onto a hallway and
+    tables keep clear of walls), so this should never change a cell; it makes
+    "every free cell is reachable" hold whatever the config.
+    """
+    free = np.isin(semantic, (Semantic.HALLWAY, Semantic.ROOM, Semantic.DOOR))
+    labels, count = grid.connected_components(free, connectivity=8)
+    if count <= 1:
+        return
+    row0, _, col0, _ = halls[0].box()
+    semantic[free & (labels != labels[row0, col0])] = Semantic.OUTSIDE
+
+
+def _classify_walls(semantic: np.ndarray) -> None:
+    """Split solid cells into hallway-facing walls, room-facing walls and outside."""
+    # A radius of 1.5 cells reaches exactly the 8 neighbours.
+    near_hall = grid.inflate(np.isin(semantic, (Semantic.HALLWAY, Semantic.DOOR)), 1.5)
+    near_room = grid.inflate(semantic == Semantic.ROOM, 1.5)
+    outside = semantic == Semantic.OUTSIDE
+    semantic[outside & near_hall] = Semantic.HALLWAY_WALL
+    semantic[outside & ~near_hall & near_room] = Semantic.ROOM_WALL
+
+
+def _start_goal(
+    rng: np.random.Generator, occupancy: np.ndarray, cfg: OfficeConfig
+) -> tuple[tuple[int, int], tuple[int, int], np.ndarray] | None:
+    """Draw a start and a goal far enough apart by path; None when none is found.
+
+    Returns:
+        ``(start, goal, path)`` with ``path`` the ``int64[k, 2]`` shortest path
+        from start to goal, or None.
+    """
+    free = occupancy == FREE
+    pool = free
+    if cfg.start_goal_clearance_cells > 0:
+        clear = free & ~grid.inflate(~free, float(cfg.start_goal_clearance_cells))
+        if clear.any():
+            pool = clear
+    cells = np.flatnonzero(pool)
+    if cells.size == 0:
+        return None
+    cols = occupancy.shape[1]
+    for _ in range(_START_ATTEMPTS):
+        start = divmod(int(cells[rng.integers(cells.size)]), cols)
+        dist = grid.distance_field(free, [start])
+        far = cells[dist.ravel()[cells] >= cfg.min_start_goal_path_cells]
+        if far.size:
+            goal = divmod(int(far[rng.integers(far.size)]), cols)
+            return start, goal, grid.shortest_path(dist, goal)
+    return None
+
+
+def _resolve(cfg: object) -> OfficeConfig:
+    """Return ``cfg``, or the default config for None; reject anything else."""
+    if cfg is None:
+        return OfficeConfig()
+    if not isinstance(cfg, OfficeConfig):
+        raise TypeError(f"cfg must be an OfficeConfig or None, got {type(cfg).__name__}")
+    return cfg
+
+
+def _floorplan(rng: np.random.Generator, cfg: OfficeConfig) -> np.ndarray | None:
+    """Draw one floorplan's semantic grid (stages 1-5 but the poses); None if no hallway."""
+    halls = _hallways(rng, cfg)
+    if not halls:
+        return None
+    semantic = np.zeros((cfg.rows, cfg.cols), dtype=np.uint8)  # all Semantic.OUTSIDE
+    half = cfg.hallway_width_cells // 2
+    for hall in halls:
+        r0, r1, c0, c1 = hall.box()
+        semantic[r0 - half : r1 + half + 1, c0 - half : c1 + half + 1] = Semantic.HALLWAY
+    rooms = _connecting_rooms(rng, semantic, halls, cfg)
+    rooms += _end_rooms(rng, semantic, halls, cfg)
+    rooms += _side_rooms(rng, semantic, halls, cfg)
+    _tables(rng, semantic, rooms, cfg)
+    _fill_unreachable(semantic, halls)
+    _classify_walls(semantic)
+    return semantic
+
+
+def _start_heading(path: np.ndarray) -> float:
+    """Heading [rad] of a path's first step (0 for a one-cell path)."""
+    d_row, d_col = (float(v) for v in path[min(1, len(path) - 1)] - path[0])
+    return math.atan2(d_row, d_col) if (d_row or d_col) else 0.0
+
+
+def generate(seed: int, cfg: OfficeConfig | None = None) -> World:
+    """Generate an office floorplan world; a pure function of ``(seed, cfg)``.
+
+    Args:
+        seed: Non-negative integer seed of the world's single ``numpy`` generator.
+        cfg: Generator parameters; ``OfficeConfig()`` (the reference office) when None.
+
+    Returns:
+        A :class:`World` of kind ``"office"``. Its semantic grid holds
+        :attr:`Semantic.HALLWAY`, :attr:`Semantic.ROOM` and :attr:`Semantic.DOOR`
+        (free), and :attr:`Semantic.CLUTTER`, :attr:`Semantic.HALLWAY_WALL`,
+        :attr:`Semantic.ROOM_WALL` and :attr:`Semantic.OUTSIDE` (occupied). Free space
+        is one 8-connected component. ``generator_start`` and ``goal`` are free cells
+        at least ``cfg.min_start_goal_path_cells`` apart by shortest path; the generator
+        start heads along that path. ``start`` follows ``cfg.start_mode``.
+
+    Raises:
+        TypeError: ``seed`` is not an integer or ``cfg`` is not an
+            :class:`OfficeConfig`.
+        ValueError: ``seed`` is negative.
+        RuntimeError: no layout drawn from ``seed`` has two free cells
+            ``cfg.min_start_goal_path_cells`` apart (the config asks for a path longer
+            than its map can hold).
+    """
+    seed = check_seed(seed)
+    cfg = _resolve(cfg)
+    rng = np.random.default_rng(seed)
+    # Draw order (part of the seed contract): hallways, connecting rooms, end rooms,
+    # side rooms, tables, start and goal; all of it again for each new layout.
+    for _ in range(_LAYOUT_ATTEMPTS):
+        semantic = _floorplan(rng, cfg)
+        if semantic is None:
+            continue
+        occupancy = occupancy_from_semantic(semantic)
+        found = _start_goal(rng, occupancy, cfg)
+        if found is not None:
+            break
+    else:
+        raise RuntimeError(
+            f"no office drawn from seed {seed} has two free cells "
+            f"min_start_goal_path_cells = {cfg.min_start_goal_path_cells} apart; "
+            "lower it or enlarge the map"
+        )
+
+    start_cell, goal_cell, path = found
+    res = cfg.resolution_m
+    generator_start = Pose.from_cell(*start_cell, res, yaw=_start_heading(path))
+    goal = Pose.from_cell(*goal_cell, res)
+    if cfg.start_mode == "midpoint":
+        (row, col), yaw = path_midpoint(occupancy, start_cell, goal_cell)
+        start = Pose.from_cell(row, col, res, yaw=yaw)
+    else:
+        start = generator_start
+
+    return World(
+        kind="office",
+        seed=seed,
+        occupancy=occupancy,
+        semantic=semantic,
+        resolution_m=res,
+        start=start,
+        goal=goal,
+        generator_start=generator_start,
+        params=cfg,
+    )

@@ -1,0 +1,34 @@
+"""The installed package: version, typing files, stub, README and CI agree."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import mrlsp_env
+from mrlsp_env import _core
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_version_is_exported():
+    assert re.fullmatch(r"\d+\.\d+\.\d+.*", mrlsp_env.__version__)
+    assert _core.__version__ == mrlsp_env.__version__.split("+")[0]
+
+
+def test_typing_files_ship_with_the_package():
+    package = Path(mrlsp_env.__file__).parent
+    assert (package / "py.typed").exists()
+    stub = ast.parse((package / "_core.pyi").read_text())
+    stubbed = {node.name for node in stub.body if isinstance(node, ast.FunctionDef)}
+    public = {name for name in dir(_core) if not name.startswith("_")}
+    assert stubbed == public
+
+
+def test_ci_runs_the_readme_test_command():
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    command = re.search(r"<!-- test-command -->\s*```(?:bash|sh)?\n(.+?)\n```", readme, re.S)
+    assert command, "README.md must mark its test command with <!-- test-command -->"
+    assert command.group(1).strip() in ci
