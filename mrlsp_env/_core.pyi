@@ -4,6 +4,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__build__: str  # "release" or "debug"
 
 def distance_field(
     traversable: npt.NDArray[np.uint8], sources: npt.NDArray[np.int64]

@@ -17,6 +17,10 @@ def test_version_is_exported():
     assert _core.__version__ == mrlsp_env.__version__.split("+")[0]
 
 
+def test_core_is_an_optimised_build():
+    assert _core.__build__ == "release"
+
+
 def test_typing_files_ship_with_the_package():
     package = Path(mrlsp_env.__file__).parent
     assert (package / "py.typed").exists()

@@ -1,0 +1,27 @@
+"""Each example runs end to end in a subprocess, at a tiny size."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_generate_worlds_example(tmp_path):
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "generate_worlds.py"),
+            "--small",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    assert "office" in result.stdout and "maze" in result.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_1000.png", "office_1000.png"]
