@@ -78,127 +78,140 @@ impl Shape {
     }
 }
 
-/// FIFO queue of `(distance, framed index)` entries, kept as two arrays, with a read position.
+/// FIFO queue of `(distance, framed index, index)` entries with a read position.
+#[derive(Debug, Default)]
 struct Fifo {
-    keys: Vec<f64>,
-    cells: Vec<u32>,
+    entries: Vec<(f64, u32, u32)>,
     head: usize,
 }
 
 impl Fifo {
-    fn with_capacity(n: usize) -> Self {
-        Fifo { keys: Vec::with_capacity(n), cells: Vec::with_capacity(n), head: 0 }
+    fn clear(&mut self) {
+        self.entries.clear();
+        self.head = 0;
     }
 
     #[inline]
     fn peek(&self) -> f64 {
-        self.keys.get(self.head).copied().unwrap_or(f64::INFINITY)
-    }
-
-    #[inline]
-    fn push(&mut self, key: f64, cell: usize) {
-        self.keys.push(key);
-        self.cells.push(cell as u32);
+        self.entries.get(self.head).map_or(f64::INFINITY, |e| e.0)
     }
 }
 
-/// Distance value that marks a blocked cell inside the search: below every candidate
-/// distance, so "candidate < dist" alone rejects blocked cells.
-const BLOCKED: f64 = -1.0;
+/// Reusable memory for [`DistanceWorkspace::distance_field_into`].
+///
+/// A distance field on an office-sized grid needs a few megabytes of scratch space;
+/// keeping it between calls saves the page faults of fresh allocations, which cost as
+/// much as the search itself. The workspace holds no state that affects results.
+#[derive(Debug, Default)]
+pub struct DistanceWorkspace {
+    open: Vec<bool>,
+    queues: [Fifo; 3],
+}
+
+impl DistanceWorkspace {
+    /// An empty workspace; it grows to the largest grid it is used on.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`distance_field`] written into `out` (length `rows * cols`), which it overwrites.
+    ///
+    /// This is Dijkstra's algorithm with the priority queue replaced by one FIFO queue
+    /// per step cost (1 and `sqrt(2)`, plus one for the sources): cells leave the search
+    /// in order of distance, so each queue receives non-decreasing keys and the smallest
+    /// head of the queues is the global minimum. That makes it exact and linear in the
+    /// number of cells.
+    pub fn distance_field_into(
+        &mut self,
+        traversable: &[u8],
+        shape: Shape,
+        sources: &[(usize, usize)],
+        out: &mut [f64],
+    ) -> Result<(), CoreError> {
+        shape.check_len("traversable", traversable.len())?;
+        shape.check_len("out", out.len())?;
+        if sources.is_empty() {
+            return Err(CoreError::invalid("sources", "needs at least one (row, col) cell"));
+        }
+        for &(row, col) in sources {
+            shape.check_cell("sources", row, col)?;
+        }
+        let width = shape.cols + 2;
+        let framed_len = (shape.rows + 2) * width;
+        if framed_len > u32::MAX as usize {
+            return Err(CoreError::invalid("traversable", "has too many cells (at most about 4e9)"));
+        }
+        // Traversability is read from a copy framed by one ring of blocked cells, so that
+        // no neighbour needs a bounds check; `out` is indexed without the frame.
+        let open = &mut self.open;
+        open.clear();
+        open.resize(framed_len, false);
+        for row in 0..shape.rows {
+            let src = &traversable[row * shape.cols..(row + 1) * shape.cols];
+            let dst = &mut open[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
+            for (d, &s) in dst.iter_mut().zip(src) {
+                *d = s != 0;
+            }
+        }
+        let (w, c) = (width as isize, shape.cols as isize);
+        let side = [(-w, -c), (-1, -1), (1, 1), (w, c)];
+        let diagonal = [(-w - 1, -c - 1), (-w + 1, -c + 1), (w - 1, c - 1), (w + 1, c + 1)];
+        out.fill(f64::INFINITY);
+        let queues = &mut self.queues;
+        for queue in queues.iter_mut() {
+            queue.clear();
+        }
+        for &(row, col) in sources {
+            let index = shape.index(row, col);
+            out[index] = 0.0;
+            queues[0].entries.push((0.0, ((row + 1) * width + col + 1) as u32, index as u32));
+        }
+        loop {
+            let (d0, d1, d2) = (queues[0].peek(), queues[1].peek(), queues[2].peek());
+            let which = if d0 <= d1 && d0 <= d2 {
+                0
+            } else if d1 <= d2 {
+                1
+            } else {
+                2
+            };
+            let queue = &mut queues[which];
+            let Some(&(d, framed, index)) = queue.entries.get(queue.head) else { break };
+            queue.head += 1;
+            let (framed, index) = (framed as usize, index as usize);
+            if d > out[index] {
+                continue;
+            }
+            for (steps, cost, target) in [(&side, 1.0, 1), (&diagonal, DIAGONAL_COST, 2)] {
+                let candidate = d + cost;
+                for &(framed_offset, offset) in steps {
+                    let next_framed = (framed as isize + framed_offset) as usize;
+                    if !open[next_framed] {
+                        continue;
+                    }
+                    let next = (index as isize + offset) as usize;
+                    if candidate < out[next] {
+                        out[next] = candidate;
+                        queues[target].entries.push((candidate, next_framed as u32, next as u32));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
 
 /// Exact 8-connected distance [cells] from the nearest source to every cell.
 ///
 /// `traversable` holds one byte per cell (non-zero: a path may pass). Sources are at
 /// distance 0 whether or not they are traversable; paths leave them into traversable
 /// cells. A diagonal step needs only its two end cells traversable (as scikit-image's
-/// `MCP_Geometric`). Unreachable cells are `f64::INFINITY`.
+/// `MCP_Geometric`). Unreachable cells are `f64::INFINITY`. To compute many fields,
+/// reuse a [`DistanceWorkspace`].
 pub fn distance_field(traversable: &[u8], shape: Shape, sources: &[(usize, usize)]) -> Result<Vec<f64>, CoreError> {
     let mut out = vec![0.0; traversable.len()];
-    distance_field_into(traversable, shape, sources, &mut out)?;
+    DistanceWorkspace::new().distance_field_into(traversable, shape, sources, &mut out)?;
     Ok(out)
-}
-
-/// [`distance_field`] written into `out` (length `rows * cols`), which it overwrites.
-///
-/// This is Dijkstra's algorithm with the priority queue replaced by one FIFO queue per
-/// step cost (1 and `sqrt(2)`, plus one for the sources): cells leave the search in
-/// order of distance, so each queue receives non-decreasing keys and the smallest head
-/// of the queues is the global minimum. That makes it exact and linear in the cells.
-pub fn distance_field_into(
-    traversable: &[u8],
-    shape: Shape,
-    sources: &[(usize, usize)],
-    out: &mut [f64],
-) -> Result<(), CoreError> {
-    shape.check_len("traversable", traversable.len())?;
-    shape.check_len("out", out.len())?;
-    if sources.is_empty() {
-        return Err(CoreError::invalid("sources", "needs at least one (row, col) cell"));
-    }
-    for &(row, col) in sources {
-        shape.check_cell("sources", row, col)?;
-    }
-    let width = shape.cols + 2;
-    let framed_len = (shape.rows + 2) * width;
-    if framed_len > u32::MAX as usize {
-        return Err(CoreError::invalid("traversable", "has too many cells (at most about 4e9)"));
-    }
-    // The search runs on a copy framed by one ring of blocked cells, so no neighbour
-    // needs a bounds check and one comparison both rejects blocked cells and relaxes.
-    let mut dist = vec![BLOCKED; framed_len];
-    for row in 0..shape.rows {
-        let src = &traversable[row * shape.cols..(row + 1) * shape.cols];
-        let dst = &mut dist[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
-        for (d, &s) in dst.iter_mut().zip(src) {
-            if s != 0 {
-                *d = f64::INFINITY;
-            }
-        }
-    }
-    let w = width as isize;
-    let side = [-w, -1, 1, w];
-    let diagonal = [-w - 1, -w + 1, w - 1, w + 1];
-    let mut queues = [Fifo::with_capacity(sources.len()), Fifo::with_capacity(4096), Fifo::with_capacity(4096)];
-    for &(row, col) in sources {
-        let cell = (row + 1) * width + col + 1;
-        dist[cell] = 0.0;
-        queues[0].push(0.0, cell);
-    }
-    loop {
-        let (d0, d1, d2) = (queues[0].peek(), queues[1].peek(), queues[2].peek());
-        let which = if d0 <= d1 && d0 <= d2 {
-            0
-        } else if d1 <= d2 {
-            1
-        } else {
-            2
-        };
-        let queue = &mut queues[which];
-        let Some(&d) = queue.keys.get(queue.head) else { break };
-        let cell = queue.cells[queue.head] as usize;
-        queue.head += 1;
-        if d > dist[cell] {
-            continue;
-        }
-        for (steps, cost, target) in [(&side, 1.0, 1), (&diagonal, DIAGONAL_COST, 2)] {
-            let candidate = d + cost;
-            for &offset in steps {
-                let next = (cell as isize + offset) as usize;
-                if candidate < dist[next] {
-                    dist[next] = candidate;
-                    queues[target].push(candidate, next);
-                }
-            }
-        }
-    }
-    for row in 0..shape.rows {
-        let src = &dist[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
-        for (o, &d) in out[row * shape.cols..(row + 1) * shape.cols].iter_mut().zip(src) {
-            // Blocked cells that are sources keep 0; other blocked cells are unreachable.
-            *o = if d == BLOCKED { f64::INFINITY } else { d };
-        }
-    }
-    Ok(())
 }
 
 /// A shortest path that ends at `target`, read off a distance field by descent.
@@ -398,6 +411,26 @@ mod tests {
         let shape = Shape::new(1, 6);
         let dist = distance_field(&[1; 6], shape, &[(0, 0), (0, 5)]).unwrap();
         assert_eq!(dist, vec![0.0, 1.0, 2.0, 2.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn workspace_reuse_across_sizes_gives_fresh_results() {
+        let mut ws = DistanceWorkspace::new();
+        for (rows, cols, seed) in [(9usize, 13usize, 1u64), (3, 4, 2), (20, 7, 3), (9, 13, 4)] {
+            let shape = Shape::new(rows, cols);
+            // A small linear congruential generator: deterministic walls, no dependencies.
+            let mut state = seed;
+            let cells: Vec<u8> = (0..shape.len())
+                .map(|_| {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    u8::from((state >> 33) % 4 != 0)
+                })
+                .collect();
+            let mut out = vec![-7.0; shape.len()];
+            ws.distance_field_into(&cells, shape, &[(0, 0), (rows - 1, cols - 1)], &mut out).unwrap();
+            let fresh = distance_field(&cells, shape, &[(0, 0), (rows - 1, cols - 1)]).unwrap();
+            assert_eq!(out, fresh);
+        }
     }
 
     #[test]

@@ -6,14 +6,20 @@
 //! `IndexError`; a panic, should one ever happen, becomes a `RuntimeError` instead of
 //! aborting the interpreter.
 
+use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use mrlsp_core::grid::{self, Shape};
+use mrlsp_core::grid::{self, DistanceWorkspace, Shape};
 use mrlsp_core::CoreError;
 use pyo3::buffer::{Element, PyBuffer};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+
+thread_local! {
+    /// Scratch memory of the distance field, kept per thread between calls.
+    static WORKSPACE: RefCell<DistanceWorkspace> = RefCell::new(DistanceWorkspace::new());
+}
 
 fn core_err(err: CoreError) -> PyErr {
     match err {
@@ -118,7 +124,7 @@ fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) ->
     // SAFETY: `Cell<f64>` has the layout of `f64`, and the array was created just above
     // and is not yet visible to any Python code, so this is the only reference to it.
     let dist = unsafe { std::slice::from_raw_parts_mut(cells_out.as_ptr() as *mut f64, cells_out.len()) };
-    run(py, || grid::distance_field_into(&mask.data, shape, &cells, dist))?;
+    run(py, || WORKSPACE.with(|ws| ws.borrow_mut().distance_field_into(&mask.data, shape, &cells, dist)))?;
     Ok(out)
 }
 
