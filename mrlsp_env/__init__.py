@@ -1,7 +1,9 @@
 """mrlsp-env: multi-robot navigation in partially mapped buildings.
 
-The package holds the world generators (:mod:`mrlsp_env.maps`), the grid toolkit
-(:mod:`mrlsp_env.grid`) and, built on them, the PettingZoo environments.
+``env = mrlsp_env.office_v0(num_robots=2)`` and ``mrlsp_env.maze_v0(...)`` give the
+PettingZoo ``ParallelEnv``s; ``mrlsp_env.office_v0.env()`` the AEC version. The package
+also holds the world generators (:mod:`mrlsp_env.maps`), the grid toolkit
+(:mod:`mrlsp_env.grid`) and the sensors (:mod:`mrlsp_env.sensing`).
 
 Conventions: grids are ``[row, col]``; world coordinates are metres with
 ``x = col * resolution_m`` and ``y = row * resolution_m``; occupancy values are
@@ -10,11 +12,14 @@ unknown = -1, free = 0, occupied = 1.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from mrlsp_env import _core
+from mrlsp_env import _core, maze_v0, office_v0
+from mrlsp_env.registration import register_envs
 
 try:
     __version__ = version("mrlsp-env")
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = _core.__version__
 
-__all__ = ["__version__"]
+register_envs()
+
+__all__ = ["__version__", "maze_v0", "office_v0"]

@@ -21,3 +21,82 @@ def connected_components(
     mask: npt.NDArray[np.uint8], connectivity: int
 ) -> tuple[npt.NDArray[np.int32], int]:
     """Labels ``int32[rows, cols]`` (0 background, 1..count in raster order) and count."""
+
+class Laser:
+    """Laser scanner with beams precomputed into a prefix tree (see ``mrlsp_env.sensing``)."""
+
+    def __init__(self, num_beams: int, range_cells: float) -> None: ...
+    @property
+    def num_beams(self) -> int: ...
+    @property
+    def range_cells(self) -> float: ...
+    @property
+    def num_nodes(self) -> int: ...
+    def scan(
+        self,
+        occupancy: npt.NDArray[np.int8],
+        known: npt.NDArray[np.int8],
+        cells: npt.NDArray[np.int64],
+    ) -> npt.NDArray[np.int8]:
+        """A fresh copy of ``known`` merged with what robots at ``cells`` observe."""
+    def beam_offsets(self, k: int) -> npt.NDArray[np.int64]:
+        """Cell offsets ``int64[m, 2]`` of beam ``k``."""
+    def __reduce__(self) -> tuple[type[Laser], tuple[int, float]]: ...
+
+class Camera:
+    """Panoramic camera with precomputed tables (see ``mrlsp_env.sensing``)."""
+
+    def __init__(
+        self,
+        height: int,
+        width: int,
+        vertical_fov_deg: float,
+        camera_height_m: float,
+        wall_height_m: float,
+        resolution_m: float,
+        solid: npt.NDArray[np.uint8],
+        facing: npt.NDArray[np.uint8],
+        approach_wall: npt.NDArray[np.int16],
+        wall_rgb: npt.NDArray[np.uint8],
+        floor_rgb: npt.NDArray[np.uint8],
+        ceiling_rgb: npt.NDArray[np.uint8],
+    ) -> None: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def width(self) -> int: ...
+    def render(
+        self, semantic: npt.NDArray[np.uint8], positions: npt.NDArray[np.float64], threads: int
+    ) -> npt.NDArray[np.uint8]:
+        """Panoramas ``uint8[n, height, width, 3]``."""
+    def column_hits(
+        self, semantic: npt.NDArray[np.uint8], row: float, col: float
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8], npt.NDArray[np.uint8]]:
+        """Per column: hit distance [cells], hit class, displayed wall class."""
+
+def move_robots(
+    grid: npt.NDArray[np.int8],
+    positions: npt.NDArray[np.float64],
+    actions: npt.NDArray[np.int64],
+    step_cells: float,
+    num_headings: int,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """New positions ``float64[n, 2]`` and travelled distances ``float64[n]`` [cells]."""
+
+def action_masks(
+    grid: npt.NDArray[np.int8],
+    positions: npt.NDArray[np.float64],
+    step_cells: float,
+    num_headings: int,
+) -> npt.NDArray[np.int8]:
+    """Masks ``int8[n, num_headings + 1]`` of the moves that keep to free cells."""
+
+def segment_clear(
+    grid: npt.NDArray[np.int8], start_row: float, start_col: float, end_row: float, end_col: float
+) -> bool:
+    """Whether every cell of the segment is inside the grid and free (motion corner rule)."""
+
+def segment_cells(
+    start_row: float, start_col: float, end_row: float, end_col: float
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Cells ``int64[k, 2]``, entry distances [cells] and corner flags of a segment."""

@@ -25,7 +25,7 @@ def test_typing_files_ship_with_the_package():
     package = Path(mrlsp_env.__file__).parent
     assert (package / "py.typed").exists()
     stub = ast.parse((package / "_core.pyi").read_text())
-    stubbed = {node.name for node in stub.body if isinstance(node, ast.FunctionDef)}
+    stubbed = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     public = {name for name in dir(_core) if not name.startswith("_")}
     assert stubbed == public
 

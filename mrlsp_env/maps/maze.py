@@ -86,6 +86,9 @@ class MazeConfig:
             each side to match its size (and so its cell coordinates and costs).
             May be 0.
         resolution_m: Cell size [m].
+        min_route_cells: Fewest lattice cells on the route from start to goal (both
+            ends included). End cells are redrawn until the route is this long; the
+            default 2 accepts any two distinct cells, as the reference does.
         start_mode: ``"midpoint"`` (reference start rule, the default): robots start
             at the midpoint of the known-map shortest path from the generator's start
             to the goal, heading along it. ``"generator"``: robots start at the
@@ -98,6 +101,7 @@ class MazeConfig:
     wall_thickness_cells: int = 8
     border_cells: int = 2
     resolution_m: float = 0.3
+    min_route_cells: int = 2
     start_mode: StartMode = "midpoint"
 
     def __post_init__(self) -> None:
@@ -113,11 +117,21 @@ class MazeConfig:
         check_positive_int("wall_thickness_cells", self.wall_thickness_cells)
         check_positive_int("border_cells", self.border_cells, minimum=0)
         check_positive_float("resolution_m", self.resolution_m)
+        check_positive_int("min_route_cells", self.min_route_cells, minimum=2)
+        if self.min_route_cells > max(self.lattice_rows, self.lattice_cols):
+            raise ValueError(
+                f"min_route_cells ({self.min_route_cells}) must not exceed "
+                f"max(lattice_rows, lattice_cols) = {max(self.lattice_rows, self.lattice_cols)},"
+                " the longest route every maze is sure to have"
+            )
         check_start_mode(self.start_mode)
 
     @classmethod
     def small(cls, start_mode: StartMode = "midpoint") -> MazeConfig:
         """Return a 3 x 4 lattice maze of 22 x 28 cells, for fast tests.
+
+        Routes span at least 4 lattice cells, so the midpoint start lies well outside
+        the environments' goal radius.
 
         Args:
             start_mode: See :attr:`start_mode`.
@@ -128,6 +142,7 @@ class MazeConfig:
             corridor_width_cells=4,
             wall_thickness_cells=2,
             border_cells=1,
+            min_route_cells=4,
             start_mode=start_mode,
         )
 
@@ -305,15 +320,21 @@ def _resolve(cfg: object) -> MazeConfig:
 def _layout(seed: int, cfg: MazeConfig) -> _Layout:
     """Draw the lattice maze and its route; the one place that consumes the rng.
 
-    Draw order (part of the seed contract): the edge permutation, then the two
-    distinct end cells of the route (start first).
+    Draw order (part of the seed contract): the edge permutation, then pairs of
+    distinct end cells of the route (start first) until the route holds at least
+    ``min_route_cells`` cells.
     """
     rng = np.random.default_rng(seed)
     open_edges = _kruskal(cfg, rng)
-    first, second = rng.choice(cfg.lattice_rows * cfg.lattice_cols, size=2, replace=False)
-    start = divmod(int(first), cfg.lattice_cols)
-    goal = divmod(int(second), cfg.lattice_cols)
-    return _Layout(open_edges=open_edges, route=_tree_route(open_edges, start, goal))
+    while True:
+        first, second = rng.choice(cfg.lattice_rows * cfg.lattice_cols, size=2, replace=False)
+        start = divmod(int(first), cfg.lattice_cols)
+        goal = divmod(int(second), cfg.lattice_cols)
+        route = _tree_route(open_edges, start, goal)
+        # Terminates: a spanning tree of the lattice always has a route of
+        # max(lattice_rows, lattice_cols) cells, which __post_init__ allows at most.
+        if len(route) >= cfg.min_route_cells:
+            return _Layout(open_edges=open_edges, route=route)
 
 
 def maze_edges(seed: int, cfg: MazeConfig | None = None) -> tuple[LatticeEdge, ...]:

@@ -7,8 +7,12 @@
 //! distances are path lengths in cells on the 8-connected grid (side step 1,
 //! diagonal step `sqrt(2)`), `f64::INFINITY` where unreachable.
 
+pub mod camera;
 pub mod error;
 pub mod grid;
+pub mod laser;
+pub mod motion;
+pub mod raycast;
 
 pub use error::CoreError;
 pub use grid::Shape;

@@ -9,12 +9,16 @@
 use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use mrlsp_core::camera::{self, CameraConfig, Palette};
 use mrlsp_core::grid::{self, DistanceWorkspace, Shape};
+use mrlsp_core::laser;
+use mrlsp_core::motion::{self, Moves};
+use mrlsp_core::raycast;
 use mrlsp_core::CoreError;
 use pyo3::buffer::{Element, PyBuffer};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyTuple, PyType};
 
 thread_local! {
     /// Scratch memory of the distance field, kept per thread between calls.
@@ -159,6 +163,286 @@ fn connected_components<'py>(py: Python<'py>, mask: &PyAny, connectivity: u32) -
     Ok((new_array(py, &labels, &cells.shape, "int32")?, count))
 }
 
+// ---------------------------------------------------------------------------------
+// Sensing and motion (`mrlsp_env.sensing`).
+
+/// A fresh numpy array of `dtype` and `shape`, and a mutable view of its elements for
+/// Rust to fill (with the GIL released) before Python sees the array.
+fn fresh_array<'py, T: Element>(py: Python<'py>, shape: &[usize], dtype: &str) -> PyResult<(&'py PyAny, &'py mut [T])> {
+    let out = empty_array(py, shape, dtype)?;
+    let buffer = PyBuffer::<T>::get(out)?;
+    let cells = buffer
+        .as_mut_slice(py)
+        .ok_or_else(|| PyRuntimeError::new_err("numpy.empty returned a read-only array"))?;
+    // SAFETY: `Cell<T>` has the layout of `T`, and the array was created just above and
+    // is not yet visible to any Python code, so this is the only reference to it.
+    let data = unsafe { std::slice::from_raw_parts_mut(cells.as_ptr() as *mut T, cells.len()) };
+    Ok((out, data))
+}
+
+/// A non-negative Python integer as a `usize`, or a `ValueError` naming `name`.
+fn count(name: &str, value: i64) -> PyResult<usize> {
+    usize::try_from(value).map_err(|_| PyValueError::new_err(format!("{name} must be non-negative, got {value}")))
+}
+
+/// `float64[n, 2]` `(row, col)` positions.
+fn read_positions(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<Vec<(f64, f64)>> {
+    let array = read_array::<f64>(py, name, obj, "float64", 2)?;
+    if array.shape[1] != 2 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (n, 2) of (row, col) positions, got {:?}",
+            array.shape
+        )));
+    }
+    Ok(array.data.chunks_exact(2).map(|p| (p[0], p[1])).collect())
+}
+
+/// A `uint8[256]`-like table of `T` read from a 1-D array of exactly 256 entries.
+fn read_table<T: Element + Copy>(py: Python<'_>, name: &str, obj: &PyAny, dtype: &str) -> PyResult<Vec<T>> {
+    let array = read_array::<T>(py, name, obj, dtype, 1)?;
+    if array.shape[0] != 256 {
+        return Err(PyValueError::new_err(format!("{name} must have 256 entries (one per class), got {}", array.shape[0])));
+    }
+    Ok(array.data)
+}
+
+fn read_rgb_table(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<[[u8; 3]; 256]> {
+    let array = read_array::<u8>(py, name, obj, "uint8", 2)?;
+    if array.shape != [256, 3] {
+        return Err(PyValueError::new_err(format!("{name} must have shape (256, 3), got {:?}", array.shape)));
+    }
+    let mut table = [[0u8; 3]; 256];
+    for (entry, rgb) in table.iter_mut().zip(array.data.chunks_exact(3)) {
+        entry.copy_from_slice(rgb);
+    }
+    Ok(table)
+}
+
+/// Laser(num_beams, range_cells): beams precomputed into a prefix tree of cell offsets.
+#[pyclass(name = "Laser", module = "mrlsp_env._core", frozen)]
+struct PyLaser {
+    inner: laser::Laser,
+}
+
+#[pymethods]
+impl PyLaser {
+    #[new]
+    fn new(num_beams: i64, range_cells: f64) -> PyResult<Self> {
+        let inner = laser::Laser::new(count("num_beams", num_beams)?, range_cells).map_err(core_err)?;
+        Ok(PyLaser { inner })
+    }
+
+    #[getter]
+    fn num_beams(&self) -> usize {
+        self.inner.num_beams()
+    }
+
+    #[getter]
+    fn range_cells(&self) -> f64 {
+        self.inner.range_cells()
+    }
+
+    #[getter]
+    fn num_nodes(&self) -> usize {
+        self.inner.num_nodes()
+    }
+
+    /// scan(occupancy, known, cells) -> int8[rows, cols]: a fresh copy of `known` merged
+    /// with what robots at `cells` observe in the true map `occupancy`.
+    fn scan<'py>(&self, py: Python<'py>, occupancy: &PyAny, known: &PyAny, cells: &PyAny) -> PyResult<&'py PyAny> {
+        let occ = read_array::<i8>(py, "occupancy", occupancy, "int8", 2)?;
+        let seen = read_array::<i8>(py, "known", known, "int8", 2)?;
+        if seen.shape != occ.shape {
+            return Err(PyValueError::new_err(format!(
+                "known has shape {:?} but occupancy has shape {:?}; they must match",
+                seen.shape, occ.shape
+            )));
+        }
+        let cells = read_cells(py, "cells", cells)?;
+        let shape = grid_shape(&occ.shape);
+        let (out, data) = fresh_array::<i8>(py, &occ.shape, "int8")?;
+        data.copy_from_slice(&seen.data);
+        run(py, || self.inner.scan_into(&occ.data, data, shape, &cells))?;
+        Ok(out)
+    }
+
+    /// beam_offsets(k) -> int64[m, 2]: cell offsets of beam `k` from the sensor's cell.
+    fn beam_offsets<'py>(&self, py: Python<'py>, k: i64) -> PyResult<&'py PyAny> {
+        let offsets = self.inner.beam_offsets(count("k", k)?).map_err(core_err)?;
+        let flat: Vec<i64> = offsets.iter().flat_map(|&(r, c)| [r as i64, c as i64]).collect();
+        new_array(py, &flat, &[offsets.len(), 2], "int64")
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> (&'py PyType, (usize, f64)) {
+        (py.get_type::<PyLaser>(), (self.inner.num_beams(), self.inner.range_cells()))
+    }
+}
+
+/// Camera(height, width, vertical_fov_deg, camera_height_m, wall_height_m, resolution_m,
+/// solid, facing, approach_wall, wall_rgb, floor_rgb, ceiling_rgb).
+#[pyclass(name = "Camera", module = "mrlsp_env._core", frozen)]
+struct PyCamera {
+    inner: camera::Camera,
+}
+
+#[pymethods]
+impl PyCamera {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        height: i64,
+        width: i64,
+        vertical_fov_deg: f64,
+        camera_height_m: f64,
+        wall_height_m: f64,
+        resolution_m: f64,
+        solid: &PyAny,
+        facing: &PyAny,
+        approach_wall: &PyAny,
+        wall_rgb: &PyAny,
+        floor_rgb: &PyAny,
+        ceiling_rgb: &PyAny,
+    ) -> PyResult<Self> {
+        let config = CameraConfig {
+            height: count("height", height)?,
+            width: count("width", width)?,
+            vertical_fov_deg,
+            camera_height_m,
+            wall_height_m,
+            resolution_m,
+        };
+        let flags = |name, obj| -> PyResult<[bool; 256]> {
+            let table = read_table::<u8>(py, name, obj, "uint8")?;
+            Ok(std::array::from_fn(|k| table[k] != 0))
+        };
+        let approach = read_table::<i16>(py, "approach_wall", approach_wall, "int16")?;
+        let approach_wall = std::array::from_fn(|k| u8::try_from(approach[k]).ok());
+        let ceiling = read_array::<u8>(py, "ceiling_rgb", ceiling_rgb, "uint8", 1)?;
+        let [r, g, b] = ceiling.data[..] else {
+            return Err(PyValueError::new_err(format!("ceiling_rgb must have 3 entries, got {}", ceiling.data.len())));
+        };
+        let palette = Palette {
+            solid: flags("solid", solid)?,
+            facing: flags("facing", facing)?,
+            approach_wall,
+            wall_rgb: read_rgb_table(py, "wall_rgb", wall_rgb)?,
+            floor_rgb: read_rgb_table(py, "floor_rgb", floor_rgb)?,
+            ceiling_rgb: [r, g, b],
+        };
+        let inner = camera::Camera::new(config, palette).map_err(core_err)?;
+        Ok(PyCamera { inner })
+    }
+
+    #[getter]
+    fn height(&self) -> usize {
+        self.inner.config().height
+    }
+
+    #[getter]
+    fn width(&self) -> usize {
+        self.inner.config().width
+    }
+
+    /// render(semantic, positions, threads) -> uint8[n, height, width, 3].
+    fn render<'py>(&self, py: Python<'py>, semantic: &PyAny, positions: &PyAny, threads: i64) -> PyResult<&'py PyAny> {
+        let grid = read_array::<u8>(py, "semantic", semantic, "uint8", 2)?;
+        let positions = read_positions(py, "positions", positions)?;
+        let threads = count("threads", threads)?;
+        let shape = grid_shape(&grid.shape);
+        let config = self.inner.config();
+        let (out, data) = fresh_array::<u8>(py, &[positions.len(), config.height, config.width, 3], "uint8")?;
+        run(py, || self.inner.render_into(&grid.data, shape, &positions, threads, data))?;
+        Ok(out)
+    }
+
+    /// column_hits(semantic, row, col) -> (float64[width] distance_cells,
+    /// uint8[width] hit_class, uint8[width] wall_class).
+    fn column_hits<'py>(
+        &self,
+        py: Python<'py>,
+        semantic: &PyAny,
+        row: f64,
+        col: f64,
+    ) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
+        let grid = read_array::<u8>(py, "semantic", semantic, "uint8", 2)?;
+        let shape = grid_shape(&grid.shape);
+        let width = self.inner.config().width;
+        let hits = run(py, || (0..width).map(|j| self.inner.column_hit(&grid.data, shape, (row, col), j)).collect::<Result<Vec<_>, _>>())?;
+        let distance: Vec<f64> = hits.iter().map(|h| h.distance_cells).collect();
+        let hit_class: Vec<u8> = hits.iter().map(|h| h.hit_class).collect();
+        let wall_class: Vec<u8> = hits.iter().map(|h| h.wall_class).collect();
+        Ok((
+            new_array(py, &distance, &[width], "float64")?,
+            new_array(py, &hit_class, &[width], "uint8")?,
+            new_array(py, &wall_class, &[width], "uint8")?,
+        ))
+    }
+}
+
+fn read_grid_i8(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<(Array<i8>, Shape)> {
+    let grid = read_array::<i8>(py, name, obj, "int8", 2)?;
+    let shape = grid_shape(&grid.shape);
+    Ok((grid, shape))
+}
+
+/// move_robots(grid, positions, actions, step_cells, num_headings)
+/// -> (float64[n, 2] new positions, float64[n] travelled cells).
+#[pyfunction]
+fn move_robots<'py>(
+    py: Python<'py>,
+    grid: &PyAny,
+    positions: &PyAny,
+    actions: &PyAny,
+    step_cells: f64,
+    num_headings: i64,
+) -> PyResult<(&'py PyAny, &'py PyAny)> {
+    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
+    let positions = read_positions(py, "positions", positions)?;
+    let actions = read_array::<i64>(py, "actions", actions, "int64", 1)?;
+    let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
+    let outcome = run(py, || moves.step(&grid.data, shape, &positions, &actions.data))?;
+    let flat: Vec<f64> = outcome.positions.iter().flat_map(|&(r, c)| [r, c]).collect();
+    let n = outcome.travelled_cells.len();
+    Ok((new_array(py, &flat, &[n, 2], "float64")?, new_array(py, &outcome.travelled_cells, &[n], "float64")?))
+}
+
+/// action_masks(grid, positions, step_cells, num_headings) -> int8[n, num_headings + 1].
+#[pyfunction]
+fn action_masks<'py>(py: Python<'py>, grid: &PyAny, positions: &PyAny, step_cells: f64, num_headings: i64) -> PyResult<&'py PyAny> {
+    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
+    let positions = read_positions(py, "positions", positions)?;
+    let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
+    let masks = run(py, || moves.masks(&grid.data, shape, &positions))?;
+    new_array(py, &masks, &[positions.len(), moves.num_actions()], "int8")
+}
+
+/// segment_clear(grid, start_row, start_col, end_row, end_col) -> bool.
+#[pyfunction]
+fn segment_clear(py: Python<'_>, grid: &PyAny, start_row: f64, start_col: f64, end_row: f64, end_col: f64) -> PyResult<bool> {
+    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
+    run(py, || motion::segment_clear(&grid.data, shape, (start_row, start_col), (end_row, end_col)))
+}
+
+/// segment_cells(start_row, start_col, end_row, end_col)
+/// -> (int64[k, 2] cells, float64[k] entry distances, bool[k] entered through a corner).
+#[pyfunction]
+fn segment_cells<'py>(
+    py: Python<'py>,
+    start_row: f64,
+    start_col: f64,
+    end_row: f64,
+    end_col: f64,
+) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
+    let visits = run(py, || raycast::segment_cells((start_row, start_col), (end_row, end_col)))?;
+    let cells: Vec<i64> = visits.iter().flat_map(|v| [v.row as i64, v.col as i64]).collect();
+    let entry: Vec<f64> = visits.iter().map(|v| v.entry).collect();
+    let corner: Vec<u8> = visits.iter().map(|v| u8::from(v.is_corner())).collect();
+    let k = visits.len();
+    let corner = new_array(py, &corner, &[k], "uint8")?.call_method1("astype", ("bool",))?;
+    Ok((new_array(py, &cells, &[k, 2], "int64")?, new_array(py, &entry, &[k], "float64")?, corner))
+}
+
 /// Private Rust core of mrlsp_env; use the public wrappers in ``mrlsp_env.grid``.
 #[pymodule]
 fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
@@ -168,5 +452,11 @@ fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(shortest_path, m)?)?;
     m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(connected_components, m)?)?;
+    m.add_class::<PyLaser>()?;
+    m.add_class::<PyCamera>()?;
+    m.add_function(wrap_pyfunction!(move_robots, m)?)?;
+    m.add_function(wrap_pyfunction!(action_masks, m)?)?;
+    m.add_function(wrap_pyfunction!(segment_clear, m)?)?;
+    m.add_function(wrap_pyfunction!(segment_cells, m)?)?;
     Ok(())
 }

@@ -1,0 +1,30 @@
+"""Register the environments with PettingZoo's and Gymnasium's registries.
+
+PettingZoo: ``pettingzoo.make("parallel", "mrlsp/office-v0")`` (and ``"aec"``), the same
+for ``mrlsp/maze-v0``. Gymnasium (one robot): ``gymnasium.make("mrlsp/office-single-v0")``
+and ``"mrlsp/maze-single-v0"``.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+import pettingzoo
+
+WORLD_MODULES = {"office": "mrlsp_env.office_v0", "maze": "mrlsp_env.maze_v0"}
+
+
+def register_envs() -> None:
+    """Register every id once (importing :mod:`mrlsp_env` calls this)."""
+    for kind, module in WORLD_MODULES.items():
+        env_id = f"mrlsp/{kind}-v0"
+        if env_id not in pettingzoo.parallel_registry:
+            pettingzoo.register("parallel", env_id, entry_point=f"{module}:parallel_env")
+        if env_id not in pettingzoo.aec_registry:
+            pettingzoo.register("aec", env_id, entry_point=f"{module}:env")
+        single_id = f"mrlsp/{kind}-single-v0"
+        if single_id not in gymnasium.registry:
+            gymnasium.register(
+                single_id,
+                entry_point="mrlsp_env.wrappers.single_robot:SingleRobotEnv",
+                kwargs={"world_kind": kind},
+            )

@@ -1,0 +1,240 @@
+"""Behaviour of the navigation environments: dynamics, mapping, cost, rewards, errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import mrlsp_env
+from mrlsp_env import grid, maze_v0, office_v0, sensing
+from mrlsp_env.envs.config import NavConfig
+from mrlsp_env.envs.model import Simulator
+from mrlsp_env.maps import maze, office
+from mrlsp_env.maps.world import FREE, OCCUPIED, Pose, Semantic, World
+
+SMALL = {"office": office.OfficeConfig.small(), "maze": maze.MazeConfig.small()}
+MODULES = {"office": office_v0, "maze": maze_v0}
+
+
+def small_env(kind: str = "maze", **kwargs):
+    kwargs.setdefault("camera", False)
+    return MODULES[kind].parallel_env(world_config=SMALL[kind], **kwargs)
+
+
+def corridor_world() -> World:
+    """A 7 x 12 room: free inside a one-cell wall, and a wall stub at column 8."""
+    semantic = np.full((7, 12), Semantic.HALLWAY_WALL, dtype=np.uint8)
+    semantic[1:-1, 1:-1] = Semantic.HALLWAY
+    semantic[1:4, 8] = Semantic.HALLWAY_WALL
+    occupancy = np.where(semantic == Semantic.HALLWAY, FREE, OCCUPIED)
+    res = 0.5
+    return World(
+        kind="hand",
+        seed=0,
+        occupancy=occupancy,
+        semantic=semantic,
+        resolution_m=res,
+        start=Pose.from_cell(2, 4, res),
+        goal=Pose.from_cell(2, 10, res),
+        generator_start=Pose.from_cell(2, 4, res),
+        params=None,
+    )
+
+
+def greedy_actions(env, dist_to_goal: np.ndarray) -> dict[str, int]:
+    """Oracle policy: each robot takes the move that most reduces its true distance to go."""
+    cfg = env.cfg
+    actions = {}
+    for agent in env.agents:
+        i = int(agent.split("_")[1])
+        pos = env.sim_state.positions[i]
+        best, best_d = cfg.stay_action, math.inf
+        for a in range(cfg.num_headings):
+            theta = 2 * math.pi * a / cfg.num_headings
+            r, c = pos + cfg.step_cells * np.array([math.sin(theta), math.cos(theta)])
+            rr, cc = int(math.floor(r + 0.5)), int(math.floor(c + 0.5))
+            inside = 0 <= rr < dist_to_goal.shape[0] and 0 <= cc < dist_to_goal.shape[1]
+            if (
+                inside
+                and sensing.segment_clear(env.world.occupancy, pos, (r, c))
+                and dist_to_goal[rr, cc] < best_d
+            ):
+                best, best_d = a, dist_to_goal[rr, cc]
+        actions[agent] = best
+    return actions
+
+
+# ---- the pure model on a hand-built world ------------------------------------------
+
+
+def test_blocked_moves_do_not_move_and_cost_nothing():
+    world = corridor_world()
+    sim = Simulator(NavConfig(num_robots=2, camera=False), world.resolution_m)
+    state = sim.initial_state(world)
+    # East (action 0) from (2, 4) reaches column 5.8: free. Two steps east hit the stub.
+    state = sim.step(world, state, np.array([0, 16]))
+    np.testing.assert_allclose(state.positions, [[2, 5.8], [2, 4]])
+    np.testing.assert_allclose(state.travelled_cells, [1.8, 0.0])
+    blocked = sim.step(world, state, np.array([0, 4]))  # robot 0 into the stub; robot 1 south
+    np.testing.assert_allclose(blocked.positions[0], [2, 5.8])
+    assert blocked.travelled_cells[0] == pytest.approx(1.8)
+    np.testing.assert_allclose(blocked.positions[1], [3.8, 4.0])
+    assert blocked.travelled_cells[1] == pytest.approx(1.8)
+
+
+def test_team_map_is_the_union_of_what_each_robot_saw():
+    world = office.generate(1000, SMALL["office"])
+    cfg = NavConfig(num_robots=3, camera=False)
+    sim = Simulator(cfg, world.resolution_m)
+    state = sim.initial_state(world)
+    rng = np.random.default_rng(0)
+    seen = [state.cells.copy()]
+    for _ in range(25):
+        masks = sim.action_masks(state)
+        actions = np.array([rng.choice(np.flatnonzero(m)) for m in masks])
+        state = sim.step(world, state, actions)
+        seen.append(state.cells.copy())
+    union = np.full(world.shape, -1, dtype=np.int8)
+    for cells in seen:
+        for row, col in cells:
+            union = np.maximum(union, sim.laser.observe(world.occupancy, (int(row), int(col))))
+    np.testing.assert_array_equal(state.known, union)
+    known = state.known != -1
+    np.testing.assert_array_equal(state.known[known], world.occupancy[known])
+
+
+# ---- the environment ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["office", "maze"])
+@pytest.mark.parametrize("num_robots", [1, 3])
+def test_cost_is_first_arrival_distance_and_rewards_sum_to_minus_cost(kind, num_robots):
+    env = small_env(kind, num_robots=num_robots)
+    env.reset(seed=1003)
+    dist = grid.distance_field(env.world.occupancy == FREE, [env.world.goal_cell])
+    total = 0.0
+    while env.agents:
+        _, rewards, terms, truncs, infos = env.step(greedy_actions(env, dist))
+        total += rewards["robot_0"]
+        assert len(set(rewards.values())) == 1  # one team reward
+    info = infos["robot_0"]
+    assert terms["robot_0"] and not truncs["robot_0"] and info["success"]
+    first = [a for a, i in infos.items() if i["first_arrival"]]
+    assert len(first) == 1
+    assert info["cost_m"] == pytest.approx(infos[first[0]]["distance_m"])
+    assert total == pytest.approx(-info["cost_m"])
+    assert info["team_distance_m"] == pytest.approx(sum(i["distance_m"] for i in infos.values()))
+    assert env.agents == []
+
+
+def test_truncates_at_max_cycles_and_agents_never_return():
+    env = small_env("office", num_robots=2, max_cycles=5)
+    env.reset(seed=1)
+    for _ in range(5):
+        assert env.agents == ["robot_0", "robot_1"]
+        _, rewards, terms, truncs, infos = env.step({a: 16 for a in env.agents})
+        assert rewards["robot_0"] == pytest.approx(-1.8 * 0.5)
+    assert all(truncs.values()) and not any(terms.values())
+    assert infos["robot_0"]["cost_m"] is None and not infos["robot_0"]["success"]
+    assert env.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({})
+
+
+def test_observations_follow_the_conventions():
+    env = small_env("maze", num_robots=2, camera=True, camera_height_px=8, camera_width_px=32)
+    obs, infos = env.reset(seed=5)
+    world = env.world
+    o = obs["robot_1"]
+    assert list(o) == sorted(o)
+    assert env.observation_space("robot_1").contains(o)
+    row, col = env.sim_state.positions[1]
+    np.testing.assert_allclose(o["pose"][:2], [col * world.resolution_m, row * world.resolution_m])
+    np.testing.assert_allclose(o["goal"], [world.goal.x, world.goal.y])
+    assert o["map"] is obs["robot_0"]["map"] and not o["map"].flags.writeable
+    assert o["panorama"].shape == (8, 32, 3)
+    assert o["action_mask"][16] == 1
+    assert infos["robot_0"]["steps"] == 0 and infos["robot_0"]["world_seed"] == 5
+
+
+def test_seeds_choose_worlds():
+    env = small_env("maze")
+    env.reset(seed=7)
+    assert env.world == maze.generate(7, SMALL["maze"])
+    env.reset(options={"world_seed": 9})
+    assert env.world.seed == 9
+    listed = small_env("maze", world_seeds=[1000, 1001])
+    for seed in range(6):
+        listed.reset(seed=seed)
+        assert listed.world.seed in (1000, 1001)
+
+
+def test_module_is_callable_and_registered():
+    import gymnasium
+    import pettingzoo
+
+    env = mrlsp_env.office_v0(world_config=SMALL["office"], camera=False)
+    assert isinstance(env, pettingzoo.ParallelEnv)
+    aec = maze_v0.env(world_config=SMALL["maze"], camera=False)
+    aec.reset(seed=1)
+    assert aec.agent_selection == "robot_0"
+    par = pettingzoo.make("parallel", "mrlsp/maze-v0", world_config=SMALL["maze"], camera=False)
+    assert par.possible_agents == ["robot_0"]
+    single = gymnasium.make("mrlsp/maze-single-v0", world_config=SMALL["maze"], camera=False)
+    obs, _ = single.reset(seed=3)
+    assert single.observation_space.contains(obs)
+
+
+# ---- bad input -----------------------------------------------------------------------
+
+
+def test_bad_settings_name_the_setting():
+    with pytest.raises(TypeError, match="num_robot"):
+        office_v0.parallel_env(num_robot=2)
+    with pytest.raises(ValueError, match="num_robots"):
+        office_v0.parallel_env(num_robots=0)
+    with pytest.raises(ValueError, match="num_robots"):
+        office_v0.parallel_env(num_robots=9)
+    with pytest.raises(TypeError, match="max_cycles"):
+        office_v0.parallel_env(max_cycles=2.5)
+    with pytest.raises(ValueError, match="laser_range_m"):
+        office_v0.parallel_env(laser_range_m=float("nan"))
+    with pytest.raises(TypeError, match="camera"):
+        office_v0.parallel_env(camera="yes")
+    with pytest.raises(ValueError, match="render_mode"):
+        office_v0.parallel_env(render_mode="ansi")
+    with pytest.raises(TypeError, match="world_config"):
+        office_v0.parallel_env(world_config=SMALL["maze"])
+    with pytest.raises(RuntimeError, match="display"):
+        office_v0.parallel_env(render_mode="human")
+    env = small_env()
+    with pytest.raises(TypeError, match="seed"):
+        env.reset(seed=1.5)
+
+
+def test_bad_actions_are_rejected_and_nothing_changes():
+    env = small_env("maze", num_robots=2)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({"robot_0": 0, "robot_1": 0})
+    env.reset(seed=2)
+    before = env.sim_state
+    bad = [
+        ({"robot_0": 0}, ValueError, "robot_1"),
+        ({"robot_0": 0, "robot_1": 0, "robot_7": 0}, ValueError, "robot_7"),
+        ({"robot_0": 17, "robot_1": 0}, ValueError, r"robot_0.*\[0, 17\)"),
+        ({"robot_0": -1, "robot_1": 0}, ValueError, "robot_0"),
+        ({"robot_0": 1.0, "robot_1": 0}, TypeError, "robot_0.*integer"),
+        ({"robot_0": "1", "robot_1": 0}, TypeError, "robot_0"),
+        ({"robot_0": True, "robot_1": 0}, TypeError, "robot_0"),
+        ([0, 0], TypeError, "dict"),
+    ]
+    for actions, error, match in bad:
+        with pytest.raises(error, match=match):
+            env.step(actions)
+        assert env.sim_state is before and env.agents == ["robot_0", "robot_1"]
+    env.step({"robot_0": np.int64(3), "robot_1": np.array(16)})
+    assert env.sim_state.steps == 1
+    with pytest.raises(ValueError, match="robot_5"):
+        env.action_space("robot_5")
