@@ -130,7 +130,7 @@ def _cells(name: str, cells: Any) -> np.ndarray:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != 2:
         raise ValueError(f"{name} must be a list of (row, col) cells, got shape {array.shape}")
-    if not np.issubdtype(array.dtype, np.integer):
+    if array.dtype.kind not in "iu":
         raise TypeError(f"{name} must hold integer (row, col) cells, got dtype {array.dtype}")
     return np.ascontiguousarray(array, dtype=np.int64)
 
@@ -143,7 +143,7 @@ def _positions(name: str, positions: Any) -> np.ndarray:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != 2:
         raise ValueError(f"{name} must be a list of (row, col) positions, got shape {array.shape}")
-    if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
+    if array.dtype.kind not in "fiu":
         raise TypeError(f"{name} must hold real (row, col) positions, got dtype {array.dtype}")
     return np.ascontiguousarray(array, dtype=np.float64)
 
@@ -529,7 +529,7 @@ def move(
     acts = np.asarray(actions)
     if acts.ndim == 0:
         acts = acts[None]
-    if acts.size and not np.issubdtype(acts.dtype, np.integer):
+    if acts.size and acts.dtype.kind not in "iu":
         raise TypeError(f"actions must be integers in [0, {num_headings}], got dtype {acts.dtype}")
     acts = np.ascontiguousarray(acts, dtype=np.int64)
     if acts.ndim != 1:

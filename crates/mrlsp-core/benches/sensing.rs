@@ -45,6 +45,20 @@ fn office() -> (Vec<u8>, Shape) {
     (semantic, shape)
 }
 
+/// A 144 x 188 maze-sized lattice of corridors 14 cells wide between walls 8 thick
+/// (the reference maze at 0.3 m, without its dead ends).
+fn maze_lattice() -> (Vec<i8>, Shape) {
+    let shape = Shape::new(144, 188);
+    let corridor = |x: usize| x >= 8 && (x - 8) % 22 < 14;
+    let occupancy = (0..shape.len())
+        .map(|i| {
+            let (r, c) = (i / shape.cols, i % shape.cols);
+            i8::from(!(corridor(r) && (8..180).contains(&c) || corridor(c) && (8..136).contains(&r)))
+        })
+        .collect();
+    (occupancy, shape)
+}
+
 fn palette() -> Palette {
     let mut p = Palette {
         solid: [false; 256],
@@ -72,16 +86,23 @@ fn palette() -> Palette {
     p
 }
 
-/// Mean time per call [s] over enough calls to fill about `budget_s` seconds.
-fn time(budget_s: f64, f: &mut dyn FnMut()) -> f64 {
+/// Best and median time per call [us] over `calls` calls, each after `gap_us` of busy
+/// work (the rest of an environment step, which lets helper threads go idle).
+fn time(calls: usize, gap_us: u128, f: &mut dyn FnMut()) -> (f64, f64) {
     f();
-    let start = Instant::now();
-    let mut calls = 0u64;
-    while start.elapsed().as_secs_f64() < budget_s {
-        f();
-        calls += 1;
-    }
-    start.elapsed().as_secs_f64() / calls as f64
+    let mut times: Vec<f64> = (0..calls)
+        .map(|_| {
+            let gap = Instant::now();
+            while gap.elapsed().as_micros() < gap_us {
+                std::hint::spin_loop();
+            }
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    (times[0], times[calls / 2])
 }
 
 fn main() {
@@ -90,53 +111,72 @@ fn main() {
     let hallway = (150usize, 250usize);
     let room = (134usize, 253usize);
     let unknown = vec![-1i8; shape.len()];
+    println!("office-like grid {} x {}; best / median per call", shape.rows, shape.cols);
 
+    let mut known = unknown.clone();
+    let laser = Laser::new(1024, 24.0).unwrap();
+    let (best, median) = time(2000, 0, &mut || {
+        laser.scan_into(black_box(&occupancy), &mut known, shape, &[]).unwrap();
+    });
+    println!("laser: checking the two grids alone                {best:8.1} / {median:8.1} us");
     for range in [24.0, 40.0] {
         let laser = Laser::new(1024, range).unwrap();
-        let mut known = unknown.clone();
         for (name, cell) in [("hallway", hallway), ("room", room)] {
-            let t = time(0.5, &mut || {
+            let (best, median) = time(2000, 0, &mut || {
                 laser.scan_into(black_box(&occupancy), &mut known, shape, &[cell]).unwrap();
             });
             println!(
-                "laser 1024 beams range {range:>4} ({:>5} nodes), {name:<7} {:8.2} us/scan (incl. checking 2 grids)",
-                laser.num_nodes(),
-                t * 1e6
+                "laser 1024 beams, range {range:>2} ({:>5} nodes), {name:<7} {best:8.1} / {median:8.1} us",
+                laser.num_nodes()
             );
         }
-        let t = time(0.5, &mut || {
+        let (best, median) = time(2000, 0, &mut || {
             black_box(laser.scan(&occupancy, &unknown, shape, &[hallway, room, (150, 100)]).unwrap());
         });
-        println!("laser range {range:>4}: scan of 3 robots into a fresh map   {:8.2} us", t * 1e6);
+        println!("laser range {range:>2}: 3 robots into a fresh map         {best:8.1} / {median:8.1} us");
+    }
+
+    let (maze, maze_shape) = maze_lattice();
+    let laser = Laser::new(1024, 40.0).unwrap();
+    let mut maze_known = vec![-1i8; maze_shape.len()];
+    for (name, cell) in [("junction", (59usize, 59usize)), ("corridor", (59, 70))] {
+        let (best, median) = time(2000, 0, &mut || {
+            laser.scan_into(black_box(&maze), &mut maze_known, maze_shape, &[cell]).unwrap();
+        });
+        println!("laser 1024 beams, range 40, maze 144 x 188, {name:<8} {best:8.1} / {median:8.1} us");
     }
 
     let camera = Camera::new(CameraConfig::default(), palette()).unwrap();
     let positions = [(150.3, 250.7), (134.2, 253.9), (150.0, 100.0)];
     let mut out = vec![0u8; positions.len() * camera.image_len()];
-    let t = time(1.0, &mut || {
-        camera.render_into(&semantic, shape, &positions[..1], 1, &mut out[..camera.image_len()]).unwrap();
+    let one = camera.image_len();
+    let (best, median) = time(1000, 0, &mut || {
+        camera.render_into(&semantic, shape, &positions[..1], 1, &mut out[..one]).unwrap();
     });
-    println!("camera 128 x 512, 1 robot,  1 thread  {:8.3} ms/panorama", t * 1e3);
-    for threads in [1, 2] {
-        let t = time(1.0, &mut || {
-            camera.render_into(&semantic, shape, &positions, threads, &mut out).unwrap();
-        });
-        println!(
-            "camera 128 x 512, 3 robots, {threads} thread{} {:8.3} ms/call = {:.3} ms/panorama",
-            if threads == 1 { " " } else { "s" },
-            t * 1e3,
-            t * 1e3 / 3.0
-        );
+    println!("camera 128 x 512, 1 robot, 1 thread                 {best:8.1} / {median:8.1} us");
+    for gap in [0, 500] {
+        for threads in [1, 2] {
+            let (best, median) = time(1000, gap, &mut || {
+                camera.render_into(&semantic, shape, &positions, threads, &mut out).unwrap();
+            });
+            println!(
+                "camera 128 x 512, 3 robots, {threads} thread{}, gap {gap:>3} us {best:8.1} / {median:8.1} us \
+                 ({:.1} / {:.1} us per panorama)",
+                if threads == 1 { " " } else { "s" },
+                best / 3.0,
+                median / 3.0
+            );
+        }
     }
 
     let moves = Moves::new(1.8, 16).unwrap();
     let actions = [0i64, 5, 16];
-    let t = time(0.5, &mut || {
+    let (best, median) = time(5000, 0, &mut || {
         black_box(moves.step(&occupancy, shape, &positions, &actions).unwrap());
     });
-    println!("move 3 robots                          {:8.2} us", t * 1e6);
-    let t = time(0.5, &mut || {
+    println!("move 3 robots                                       {best:8.2} / {median:8.2} us");
+    let (best, median) = time(5000, 0, &mut || {
         black_box(moves.masks(&occupancy, shape, &positions).unwrap());
     });
-    println!("action masks 3 robots x 17 actions     {:8.2} us", t * 1e6);
+    println!("action masks, 3 robots x 17 actions                 {best:8.2} / {median:8.2} us");
 }

@@ -21,14 +21,24 @@
 //!   the ray, in the floor colour of the class of the cell the ray crosses there.
 //!
 //! Depth shading: wall and floor colours are multiplied by
-//! [`depth_shade`]`(distance) = 0.3 + 0.7 exp(-distance / 25 m)` and rounded.
+//! [`depth_shade`]`(distance) = 0.3 + 0.7 exp(-distance / 25 m)` and rounded (halves up).
 //!
 //! Speed: per-column directions, per-row elevations, floor distances and shaded floor
 //! palettes are computed once in [`Camera::new`]; a column fills its ceiling and wall
 //! spans with one colour each and looks its floor pixels up without branches, writing
 //! straight into the image, left to right, so that the image rows it touches stay in
-//! cache from one column to the next. [`Camera::render_into`] splits the robots'
-//! columns evenly between threads.
+//! cache from one column to the next.
+//!
+//! Threads: [`Camera::render_into`] cuts the images into pieces of `CHUNK` (32) columns;
+//! the calling thread draws them from the front, helper threads from the back, until
+//! they meet. The helpers are started on first use and kept between renders, because on
+//! this project's virtual machines starting a thread (or waking a blocked one) costs
+//! tens of microseconds, about a third of a panorama, and a woken thread tends to be run
+//! on the caller's core; so a helper spins briefly after each render, then naps in
+//! short sleeps (waking on its own core), and blocks only after `HELPER_NAP_WINDOW`
+//! without work. A helper that is late just draws fewer pieces. Every pixel is computed
+//! the same way whichever thread draws it, so the images do not depend on the threads.
+//! In a forked child the helpers are gone and the caller draws everything.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::mpsc::{self, TryRecvError};
@@ -66,10 +76,12 @@ pub fn depth_shade(distance_m: f64) -> f64 {
     SHADE_FAR + (1.0 - SHADE_FAR) * (-distance_m / SHADE_LENGTH_M).exp()
 }
 
-/// `rgb` darkened by `shade` and rounded to the nearest integer, packed as `r | g << 8 | b << 16`.
+/// `rgb` darkened by `shade` (at most 1) and rounded to the nearest integer (halves up),
+/// packed as `r | g << 8 | b << 16`.
 #[inline]
 fn shaded(rgb: [u8; 3], shade: f64) -> u32 {
-    let [r, g, b] = rgb.map(|c| (c as f64 * shade).round().clamp(0.0, 255.0) as u32);
+    // floor(x + 0.5) for x >= 0; `as` saturates, and shades never exceed 1.
+    let [r, g, b] = rgb.map(|c| (c as f64 * shade + 0.5) as u32);
     r | (g << 8) | (b << 16)
 }
 
@@ -140,17 +152,32 @@ pub struct ColumnHit {
     pub free_before: bool,
 }
 
-/// Write `px` (`r | g << 8 | b << 16`) at byte `offset` of `row`: four bytes if `wide`
+/// Write `px` (`r | g << 8 | b << 16`) at byte `offset` of `row`: four bytes if `WIDE`
 /// (the fourth belongs to the next column, which is drawn later and overwrites it),
 /// else three.
 #[inline]
-fn put(row: &mut [u8], offset: usize, px: u32, wide: bool) {
-    if wide {
+fn put<const WIDE: bool>(row: &mut [u8], offset: usize, px: u32) {
+    if WIDE {
         row[offset..offset + 4].copy_from_slice(&px.to_le_bytes());
     } else {
         row[offset..offset + 3].copy_from_slice(&px.to_le_bytes()[..3]);
     }
 }
+
+/// The partition point of `values` under `pred` (true on a prefix, false after it),
+/// found by walking from `guess`: cheap when the answer is near it.
+#[inline]
+fn partition_from(values: &[f64], guess: usize, pred: impl Fn(f64) -> bool) -> usize {
+    let mut i = guess.min(values.len());
+    while i > 0 && !pred(values[i - 1]) {
+        i -= 1;
+    }
+    while i < values.len() && pred(values[i]) {
+        i += 1;
+    }
+    i
+}
+
 /// The precomputed tables of a camera, shared with its helper threads.
 #[derive(Debug)]
 struct Tables {
@@ -320,30 +347,35 @@ impl Tables {
     #[inline]
     fn cast(&self, semantic: &[u8], shape: Shape, position: (f64, f64), j: usize) -> ColumnHit {
         let solid = &self.palette.solid;
-        let (rows, cols) = (shape.rows as isize, shape.cols as isize);
-        let class_at = |r: isize, c: isize| semantic[(r * cols + c) as usize];
-        let mut hit = (f64::INFINITY, OUTSIDE_CLASS);
+        let (rows, cols) = (shape.rows, shape.cols);
+        let mut ray = Traversal::unchecked(position, self.directions[j], f64::INFINITY);
+        let (mut r, mut c) = ray.start_cell();
+        let mut index = r as usize * cols + c as usize; // checked by the caller
+        let mut class = semantic[index];
+        let mut hit = (0.0, class);
         let mut last_free = None;
-        for visit in Traversal::unchecked(position, self.directions[j], f64::INFINITY) {
-            let (r, c) = (visit.row, visit.col);
-            if r < 0 || c < 0 || r >= rows || c >= cols {
-                hit = (visit.entry, OUTSIDE_CLASS);
+        // The inner loop of the camera: one cell per turn, bounds checked as unsigned.
+        while !solid[class as usize] {
+            last_free = Some(class);
+            let Some((entry, d_row, d_col)) = ray.step() else { break };
+            (r, c) = (r + d_row, c + d_col);
+            if r as usize >= rows || c as usize >= cols {
+                hit = (entry, OUTSIDE_CLASS);
                 break;
             }
-            if visit.is_corner() {
-                let [(ra, ca), (rb, cb)] = visit.sides();
-                let side = class_at(ra, ca);
-                if solid[side as usize] && solid[class_at(rb, cb) as usize] {
-                    hit = (visit.entry, side);
+            index = r as usize * cols + c as usize;
+            class = semantic[index];
+            hit = (entry, class);
+            if d_row != 0 && d_col != 0 {
+                // Corner rule for light: blocked if both side cells are solid; the hit is
+                // then the side cell across the row line, (r, c - d_col).
+                let across_row = semantic[(index as isize - d_col) as usize];
+                let across_col = semantic[(index as isize - d_row * cols as isize) as usize];
+                if solid[across_row as usize] && solid[across_col as usize] {
+                    hit = (entry, across_row);
                     break;
                 }
             }
-            let class = class_at(r, c);
-            if solid[class as usize] {
-                hit = (visit.entry, class);
-                break;
-            }
-            last_free = Some(class);
         }
         let (distance_cells, hit_class) = hit;
         let approach = last_free.and_then(|class| self.palette.approach_wall[class as usize]);
@@ -355,10 +387,11 @@ impl Tables {
     }
 
     /// Render column `j` at byte `offset` of every row piece in `rows`, top to bottom,
-    /// with four-byte stores if `wide` (see [`put`]).
+    /// with four-byte stores if `WIDE` (see [`put`]). `span` is the previous column's
+    /// wall rows, where the search for this column's starts.
     #[inline]
     #[allow(clippy::too_many_arguments)]
-    fn render_column(
+    fn render_column<const WIDE: bool>(
         &self,
         semantic: &[u8],
         shape: Shape,
@@ -366,24 +399,26 @@ impl Tables {
         j: usize,
         rows: &mut [&mut [u8]],
         offset: usize,
-        wide: bool,
+        span: &mut (usize, usize),
     ) {
         let hit = self.cast(semantic, shape, position, j);
         let distance_m = hit.distance_cells * self.config.resolution_m;
         let above = self.config.wall_height_m - self.config.camera_height_m;
         let below = -self.config.camera_height_m;
         // Wall rows: below <= D tan(phi) <= above (the atan bounds of the module docs,
-        // multiplied out); tan(phi) decreases down the image, so both ends are searches.
+        // multiplied out); tan(phi) decreases down the image, so both ends are partition
+        // points, found by walking from the previous column's (neighbours see similar D).
         let tan = &self.tan_elevation;
-        let top = tan.partition_point(|&t| t * distance_m > above);
-        let bottom = if hit.free_before { tan.partition_point(|&t| t * distance_m >= below) } else { tan.len() };
+        let top = partition_from(tan, span.0, |t| t * distance_m > above);
+        let bottom = if hit.free_before { partition_from(tan, span.1, |t| t * distance_m >= below) } else { tan.len() };
         let bottom = bottom.max(top);
+        *span = (top, bottom);
         let wall = shaded(self.palette.wall_rgb[hit.wall_class as usize], depth_shade(distance_m));
         for row in &mut rows[..top] {
-            put(row, offset, self.ceiling, wide);
+            put::<WIDE>(row, offset, self.ceiling);
         }
         for row in &mut rows[top..bottom] {
-            put(row, offset, wall, wide);
+            put::<WIDE>(row, offset, wall);
         }
         // Floor pixels: the cell under the point `d_i` along the ray. Every floor distance
         // is shorter than D, so the point lies in a cell the ray crossed, inside the grid.
@@ -398,7 +433,7 @@ impl Tables {
         for ((row, &d), colours) in rows[bottom..].iter_mut().zip(&self.floor_cells[bottom..]).zip(floor.chunks_exact(256)) {
             let r = ((r0 + d * dr + ROUND).to_bits() as u32).min(last_row) as usize;
             let c = ((c0 + d * dc + ROUND).to_bits() as u32).min(last_col) as usize;
-            put(row, offset, colours[semantic[r * shape.cols + c] as usize], wide);
+            put::<WIDE>(row, offset, colours[semantic[r * shape.cols + c] as usize]);
         }
     }
 
@@ -406,8 +441,13 @@ impl Tables {
     /// matching piece of every image row.
     fn render_piece(&self, semantic: &[u8], shape: Shape, position: (f64, f64), first_col: usize, rows: &mut [&mut [u8]]) {
         let columns = rows.first().map_or(0, |r| r.len() / 3);
+        let mut span = (0, 0);
         for s in 0..columns {
-            self.render_column(semantic, shape, position, first_col + s, rows, s * 3, s + 1 < columns);
+            if s + 1 < columns {
+                self.render_column::<true>(semantic, shape, position, first_col + s, rows, s * 3, &mut span);
+            } else {
+                self.render_column::<false>(semantic, shape, position, first_col + s, rows, s * 3, &mut span);
+            }
         }
     }
 }
@@ -550,19 +590,14 @@ impl Camera {
             state: Mutex::new(TaskState { front: 0, back: pieces.len(), active: 0, drawn: Vec::new() }),
             finished: Condvar::new(),
         });
-        let t0 = Instant::now();
         self.hand_out(&task, helpers);
-        let t_hand = t0.elapsed();
         let mut done = vec![false; pieces.len()];
         while let Some(k) = task.claim_front() {
             let (n, j0, rows) = &mut pieces[k];
             tables.render_piece(semantic, shape, positions[*n], *j0, rows);
             done[k] = true;
         }
-        let t_main = Instant::now();
-        let drawn = task.wait();
-        if std::env::var_os("DBG").is_some() { eprintln!("helper pieces {} of {}, hand {:?} main {:?} waited {:?}", drawn.len(), pieces.len(), t_hand, t_main - t0, t_main.elapsed()); }
-        for (k, buffer) in drawn {
+        for (k, buffer) in task.wait() {
             let columns = task.pieces[k].2;
             for (dst, src) in pieces[k].2.iter_mut().zip(buffer.chunks_exact(columns * 3)) {
                 dst.copy_from_slice(src);

@@ -30,22 +30,50 @@ pub const MAX_BEAMS: usize = 1 << 16;
 /// Bound on `num_beams * range_cells`, the size of the beam lists before merging.
 const MAX_BEAM_CELLS: f64 = (1u64 << 25) as f64;
 
-/// A node of the flattened prefix tree, stored in depth-first order.
+/// A node of the flattened prefix tree, stored in depth-first order in 8 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Node {
     d_row: i16,
     d_col: i16,
-    /// Offset of the parent cell (the node's own offset for the root).
-    parent_d_row: i16,
-    parent_d_col: i16,
-    /// Index one past the node's subtree: where the scan goes when it stops descending.
-    end: u32,
+    /// Bits 0-28: index one past the node's subtree, where the scan goes when it stops
+    /// descending. Bit 31: the beam entered this cell through a corner; bits 30 and
+    /// 29: it stepped up (-1) rather than down in rows, and left in columns.
+    end_and_flags: u32,
 }
 
+const CORNER: u32 = 1 << 31;
+const UP: u32 = 1 << 30;
+const LEFT: u32 = 1 << 29;
+const END: u32 = LEFT - 1;
+
 impl Node {
+    fn new(offset: (i16, i16), parent: (i16, i16)) -> Self {
+        let corner = offset.0 != parent.0 && offset.1 != parent.1;
+        let mut flags = 0;
+        if corner {
+            flags |= CORNER;
+            flags |= if offset.0 < parent.0 { UP } else { 0 };
+            flags |= if offset.1 < parent.1 { LEFT } else { 0 };
+        }
+        Node { d_row: offset.0, d_col: offset.1, end_and_flags: flags }
+    }
+
+    #[inline]
+    fn end(&self) -> usize {
+        (self.end_and_flags & END) as usize
+    }
+
     #[inline]
     fn is_corner(&self) -> bool {
-        self.d_row != self.parent_d_row && self.d_col != self.parent_d_col
+        self.end_and_flags & CORNER != 0
+    }
+
+    /// The row and column steps into a corner cell, each -1 or 1.
+    #[inline]
+    fn corner_steps(&self) -> (isize, isize) {
+        let up = (self.end_and_flags & UP != 0) as isize;
+        let left = (self.end_and_flags & LEFT != 0) as isize;
+        (1 - 2 * up, 1 - 2 * left)
     }
 }
 
@@ -57,6 +85,8 @@ pub struct Laser {
     num_beams: usize,
     range_cells: f64,
     nodes: Vec<Node>,
+    /// Largest `|d_row|` or `|d_col|` of any node.
+    reach: usize,
 }
 
 impl Laser {
@@ -102,23 +132,23 @@ impl Laser {
             }
         }
         // Flatten in depth-first order, children in insertion (bearing) order.
-        let mut nodes = Vec::with_capacity(offsets.len());
+        let mut nodes: Vec<Node> = Vec::with_capacity(offsets.len());
         let mut stack: Vec<(u32, bool)> = vec![(0, false)];
         let mut position = vec![0usize; offsets.len()];
         while let Some((id, finished)) = stack.pop() {
             let id = id as usize;
             if finished {
-                nodes[position[id]] = Node { end: nodes.len() as u32, ..nodes[position[id]] };
+                let end = nodes.len() as u32;
+                nodes[position[id]].end_and_flags |= end;
                 continue;
             }
-            let (d_row, d_col) = offsets[id];
-            let (parent_d_row, parent_d_col) = offsets[parents[id] as usize];
             position[id] = nodes.len();
-            nodes.push(Node { d_row, d_col, parent_d_row, parent_d_col, end: 0 });
+            nodes.push(Node::new(offsets[id], offsets[parents[id] as usize]));
             stack.push((id as u32, true));
             stack.extend(children[id].iter().rev().map(|&c| (c, false)));
         }
-        Ok(Laser { num_beams, range_cells, nodes })
+        let reach = nodes.iter().map(|n| n.d_row.unsigned_abs().max(n.d_col.unsigned_abs()) as usize).max().unwrap_or(0);
+        Ok(Laser { num_beams, range_cells, nodes, reach })
     }
 
     /// Number of beams.
@@ -153,31 +183,51 @@ impl Laser {
     /// Inputs are trusted (see [`Laser::scan`] for the checked version): `occupancy`
     /// and `known` have `shape.len()` cells and `cell` lies inside the grid.
     fn merge_one(&self, occupancy: &[i8], known: &mut [i8], shape: Shape, cell: (usize, usize)) {
+        // Far enough from the edges, no beam can leave the grid: skip the bounds checks.
+        let reach = self.reach;
+        let inside = cell.0 >= reach && cell.1 >= reach && cell.0 + reach < shape.rows && cell.1 + reach < shape.cols;
+        if inside {
+            self.walk::<false>(occupancy, known, shape, cell);
+        } else {
+            self.walk::<true>(occupancy, known, shape, cell);
+        }
+    }
+
+    /// The tree walk of [`Laser::merge_one`], with or without grid bounds checks.
+    #[inline]
+    fn walk<const CHECK_BOUNDS: bool>(&self, occupancy: &[i8], known: &mut [i8], shape: Shape, cell: (usize, usize)) {
         let (rows, cols) = (shape.rows as isize, shape.cols as isize);
         let (row, col) = (cell.0 as isize, cell.1 as isize);
+        let centre = row * cols + col;
         let nodes = &self.nodes[..];
         let mut i = 0;
         while i < nodes.len() {
             let node = nodes[i];
-            let (r, c) = (row + node.d_row as isize, col + node.d_col as isize);
-            if r < 0 || c < 0 || r >= rows || c >= cols {
-                i = node.end as usize;
-                continue;
-            }
-            if node.is_corner() {
-                let side_a = (r * cols + col + node.parent_d_col as isize) as usize;
-                let side_b = ((row + node.parent_d_row as isize) * cols + c) as usize;
-                if occupancy[side_a] != 0 && occupancy[side_b] != 0 {
-                    known[side_a] = 1;
-                    known[side_b] = 1;
-                    i = node.end as usize;
+            let (d_row, d_col) = (node.d_row as isize, node.d_col as isize);
+            if CHECK_BOUNDS {
+                let (r, c) = (row + d_row, col + d_col);
+                if r < 0 || c < 0 || r >= rows || c >= cols {
+                    i = node.end();
                     continue;
                 }
             }
-            let index = (r * cols + c) as usize;
+            let index = centre + d_row * cols + d_col;
+            if node.is_corner() {
+                // Side cells (r, c - step_c) and (r - step_r, c).
+                let (step_r, step_c) = node.corner_steps();
+                let side_a = (index - step_c) as usize;
+                let side_b = (index - step_r * cols) as usize;
+                if occupancy[side_a] != 0 && occupancy[side_b] != 0 {
+                    known[side_a] = 1;
+                    known[side_b] = 1;
+                    i = node.end();
+                    continue;
+                }
+            }
+            let index = index as usize;
             if occupancy[index] != 0 {
                 known[index] = 1;
-                i = node.end as usize;
+                i = node.end();
             } else {
                 known[index] = known[index].max(0);
                 i += 1;
@@ -234,9 +284,10 @@ fn check_grid(name: &'static str, grid: &[i8], shape: Shape, lowest: i8) -> Resu
             format!("has {} cells but the grid is {} x {} = {}", grid.len(), shape.rows, shape.cols, shape.len()),
         ));
     }
-    // A branch-free fold so that the check vectorises.
-    let bad = grid.iter().fold(false, |bad, &v| bad | (v < lowest) | (v > 1));
-    if bad {
+    // Shift the allowed values to 0..=1 or 0..=2 and take the unsigned maximum: one
+    // pass that vectorises.
+    let top = grid.iter().map(|&v| v.wrapping_sub(lowest) as u8).max().unwrap_or(0);
+    if top > (1 - lowest) as u8 {
         let allowed = if lowest < 0 { "-1 (unknown), 0 (free) and 1 (occupied)" } else { "0 (free) and 1 (occupied)" };
         return Err(CoreError::invalid(name, format!("must hold only {allowed}")));
     }

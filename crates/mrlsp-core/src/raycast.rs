@@ -207,6 +207,42 @@ impl Traversal {
     }
 }
 
+impl Traversal {
+    /// The start cell `(row, col)`.
+    #[inline]
+    pub fn start_cell(&self) -> (isize, isize) {
+        (self.row, self.col)
+    }
+
+    /// Cross into the next cell: `(entry distance, d_row, d_col)` with each step -1, 0
+    /// or 1 (both non-zero through a corner), or `None` past `max_dist`. The start cell
+    /// is not reported; [`Iterator::next`] reports it first, then these steps.
+    #[inline]
+    pub fn step(&mut self) -> Option<(f64, isize, isize)> {
+        let (t_row, t_col) = (self.rows.next, self.cols.next);
+        let (entry, d_row, d_col) = if t_row < t_col - NEAR_TIE {
+            (t_row, self.rows.step, 0)
+        } else if t_col < t_row - NEAR_TIE {
+            (t_col, 0, self.cols.step)
+        } else {
+            self.near_tie()
+        };
+        // Crossing distances are never NaN; infinite ones end a ray along no axis.
+        if entry > self.max_dist || entry.is_infinite() {
+            return None;
+        }
+        if d_row != 0 {
+            self.row += d_row;
+            self.rows.advance();
+        }
+        if d_col != 0 {
+            self.col += d_col;
+            self.cols.advance();
+        }
+        Some((entry, d_row, d_col))
+    }
+}
+
 impl Iterator for Traversal {
     type Item = Visit;
 
@@ -219,29 +255,15 @@ impl Iterator for Traversal {
             self.started = true;
             return Some(Visit { row: self.row, col: self.col, entry: 0.0, d_row: 0, d_col: 0 });
         }
-        let (t_row, t_col) = (self.rows.next, self.cols.next);
-        let (entry, d_row, d_col) = if t_row < t_col - NEAR_TIE {
-            (t_row, self.rows.step, 0)
-        } else if t_col < t_row - NEAR_TIE {
-            (t_col, 0, self.cols.step)
-        } else {
-            self.near_tie()
-        };
-        // Crossing distances are never NaN; infinite ones end a ray along no axis.
-        if entry > self.max_dist || entry.is_infinite() {
-            self.done = true;
-            return None;
+        match self.step() {
+            Some((entry, d_row, d_col)) => {
+                Some(Visit { row: self.row, col: self.col, entry, d_row: d_row as i8, d_col: d_col as i8 })
+            }
+            None => {
+                self.done = true;
+                None
+            }
         }
-        if d_row != 0 {
-            self.row += d_row;
-            self.rows.advance();
-        }
-        if d_col != 0 {
-            self.col += d_col;
-            self.cols.advance();
-        }
-        let (d_row, d_col) = (d_row as i8, d_col as i8);
-        Some(Visit { row: self.row, col: self.col, entry, d_row, d_col })
     }
 }
 

@@ -180,6 +180,31 @@ fn fresh_array<'py, T: Element>(py: Python<'py>, shape: &[usize], dtype: &str) -
     Ok((out, data))
 }
 
+/// The buffer of a C-contiguous `ndim`-D array of `dtype`, checked as [`read_array`]
+/// checks, for reading straight into Rust-owned or fresh numpy memory.
+fn checked_buffer<T: Element>(name: &str, obj: &PyAny, dtype: &str, ndim: usize) -> PyResult<PyBuffer<T>> {
+    let buffer = PyBuffer::<T>::get(obj).map_err(|_| {
+        let got = obj
+            .getattr("dtype")
+            .map(|d| d.to_string())
+            .unwrap_or_else(|_| obj.get_type().name().unwrap_or("?").to_string());
+        PyTypeError::new_err(format!("{name} must be a numpy array of dtype {dtype}, got {got}"))
+    })?;
+    if buffer.dimensions() != ndim {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be {ndim}-D, got {}-D with shape {:?}",
+            buffer.dimensions(),
+            buffer.shape()
+        )));
+    }
+    if !buffer.is_c_contiguous() {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be C-contiguous; pass numpy.ascontiguousarray({name})"
+        )));
+    }
+    Ok(buffer)
+}
+
 /// A non-negative Python integer as a `usize`, or a `ValueError` naming `name`.
 fn count(name: &str, value: i64) -> PyResult<usize> {
     usize::try_from(value).map_err(|_| PyValueError::new_err(format!("{name} must be non-negative, got {value}")))
@@ -251,17 +276,19 @@ impl PyLaser {
     /// with what robots at `cells` observe in the true map `occupancy`.
     fn scan<'py>(&self, py: Python<'py>, occupancy: &PyAny, known: &PyAny, cells: &PyAny) -> PyResult<&'py PyAny> {
         let occ = read_array::<i8>(py, "occupancy", occupancy, "int8", 2)?;
-        let seen = read_array::<i8>(py, "known", known, "int8", 2)?;
-        if seen.shape != occ.shape {
+        let seen = checked_buffer::<i8>("known", known, "int8", 2)?;
+        if seen.shape() != occ.shape {
             return Err(PyValueError::new_err(format!(
                 "known has shape {:?} but occupancy has shape {:?}; they must match",
-                seen.shape, occ.shape
+                seen.shape(),
+                occ.shape
             )));
         }
         let cells = read_cells(py, "cells", cells)?;
         let shape = grid_shape(&occ.shape);
+        // `known` is copied once, straight into the fresh result, and merged there.
         let (out, data) = fresh_array::<i8>(py, &occ.shape, "int8")?;
-        data.copy_from_slice(&seen.data);
+        seen.copy_to_slice(py, data)?;
         run(py, || self.inner.scan_into(&occ.data, data, shape, &cells))?;
         Ok(out)
     }
@@ -380,10 +407,30 @@ impl PyCamera {
     }
 }
 
-fn read_grid_i8(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<(Array<i8>, Shape)> {
-    let grid = read_array::<i8>(py, name, obj, "int8", 2)?;
-    let shape = grid_shape(&grid.shape);
-    Ok((grid, shape))
+/// Run `work` on a borrowed view of the `int8[rows, cols]` grid `obj`, holding the GIL.
+///
+/// For the motion calls, whose work (a few cells per robot) costs far less than
+/// copying a whole grid, so they neither copy it nor release the GIL.
+fn with_grid_view<T>(
+    _gil: Python<'_>, // proof that the GIL is held
+    name: &str,
+    obj: &PyAny,
+    work: impl FnOnce(&[i8], Shape) -> Result<T, CoreError>,
+) -> PyResult<T> {
+    let buffer = checked_buffer::<i8>(name, obj, "int8", 2)?;
+    let shape = grid_shape(buffer.shape());
+    let len = buffer.item_count();
+    let view: &[i8] = if len == 0 {
+        &[]
+    } else {
+        // SAFETY: the buffer is C-contiguous with `len` elements of `i8` and is kept
+        // alive by `buffer` until this function returns; the GIL is held throughout,
+        // so no Python code can write to it while `work` reads it.
+        unsafe { std::slice::from_raw_parts(buffer.buf_ptr() as *const i8, len) }
+    };
+    catch_unwind(AssertUnwindSafe(|| work(view, shape)))
+        .map_err(|_| PyRuntimeError::new_err("internal error in mrlsp_env._core (a Rust panic); please report it"))?
+        .map_err(core_err)
 }
 
 /// move_robots(grid, positions, actions, step_cells, num_headings)
@@ -397,11 +444,10 @@ fn move_robots<'py>(
     step_cells: f64,
     num_headings: i64,
 ) -> PyResult<(&'py PyAny, &'py PyAny)> {
-    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
     let positions = read_positions(py, "positions", positions)?;
     let actions = read_array::<i64>(py, "actions", actions, "int64", 1)?;
     let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
-    let outcome = run(py, || moves.step(&grid.data, shape, &positions, &actions.data))?;
+    let outcome = with_grid_view(py, "grid", grid, |grid, shape| moves.step(grid, shape, &positions, &actions.data))?;
     let flat: Vec<f64> = outcome.positions.iter().flat_map(|&(r, c)| [r, c]).collect();
     let n = outcome.travelled_cells.len();
     Ok((new_array(py, &flat, &[n, 2], "float64")?, new_array(py, &outcome.travelled_cells, &[n], "float64")?))
@@ -410,18 +456,18 @@ fn move_robots<'py>(
 /// action_masks(grid, positions, step_cells, num_headings) -> int8[n, num_headings + 1].
 #[pyfunction]
 fn action_masks<'py>(py: Python<'py>, grid: &PyAny, positions: &PyAny, step_cells: f64, num_headings: i64) -> PyResult<&'py PyAny> {
-    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
     let positions = read_positions(py, "positions", positions)?;
     let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
-    let masks = run(py, || moves.masks(&grid.data, shape, &positions))?;
+    let masks = with_grid_view(py, "grid", grid, |grid, shape| moves.masks(grid, shape, &positions))?;
     new_array(py, &masks, &[positions.len(), moves.num_actions()], "int8")
 }
 
 /// segment_clear(grid, start_row, start_col, end_row, end_col) -> bool.
 #[pyfunction]
 fn segment_clear(py: Python<'_>, grid: &PyAny, start_row: f64, start_col: f64, end_row: f64, end_col: f64) -> PyResult<bool> {
-    let (grid, shape) = read_grid_i8(py, "grid", grid)?;
-    run(py, || motion::segment_clear(&grid.data, shape, (start_row, start_col), (end_row, end_col)))
+    with_grid_view(py, "grid", grid, |grid, shape| {
+        motion::segment_clear(grid, shape, (start_row, start_col), (end_row, end_col))
+    })
 }
 
 /// segment_cells(start_row, start_col, end_row, end_col)
