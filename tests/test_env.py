@@ -187,6 +187,28 @@ def test_module_is_callable_and_registered():
     assert single.observation_space.contains(obs)
 
 
+@pytest.mark.parametrize("kind", ["office", "maze"])
+def test_single_robot_view_passes_gymnasium_check_env(kind):
+    from gymnasium.utils.env_checker import check_env
+
+    from mrlsp_env.wrappers import SingleRobotEnv
+
+    env = SingleRobotEnv(kind, world_config=SMALL[kind], camera_height_px=8, camera_width_px=32)
+    check_env(env, skip_render_check=False)
+    obs, _ = env.reset(seed=4)
+    np.testing.assert_array_equal(env.action_masks(), obs["action_mask"].astype(bool))
+    with pytest.raises(ValueError, match="num_robots"):
+        SingleRobotEnv(kind, num_robots=2)
+
+
+def test_start_is_outside_the_goal_radius_on_small_worlds():
+    for kind in ("office", "maze"):
+        env = small_env(kind)
+        for seed in range(40):
+            _, infos = env.reset(seed=seed)
+            assert not infos["robot_0"]["success"], (kind, seed)
+
+
 # ---- bad input -----------------------------------------------------------------------
 
 

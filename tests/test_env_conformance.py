@@ -16,8 +16,9 @@ from mrlsp_env.test import ConformanceError, check
 
 MODULES = {"office": office_v0, "maze": maze_v0}
 SMALL_CAMERA = {"camera_height_px": 16, "camera_width_px": 64}
-# The 22 x 28 cell small maze puts the midpoint start within the default goal radius
-# (3 steps = 5.4 cells) on about 40% of seeds: the episode would be over at once.
+# The 22 x 28 cell small maze is small next to the default goal radius (3 steps =
+# 5.4 cells): random first steps often reach the goal, and PettingZoo's max_cycles_test
+# needs episodes that last 4 steps. A radius of one step keeps them going.
 SMALL_SETTINGS = {
     "office": SMALL_CAMERA,
     "maze": {**SMALL_CAMERA, "goal_radius_steps": 1.0},

@@ -46,8 +46,10 @@ class NavConfig:
         camera_height_px: Panorama height [pixels].
         camera_width_px: Panorama width [pixels]; columns span the full circle of world
             bearings, column ``j`` looking along ``2 pi (j + 0.5) / width``.
-        camera_threads: Threads that render the robots' panoramas (1 or 2 on this
-            project's machines); results do not depend on it.
+        camera_threads: Threads that render the robots' panoramas; results do not
+            depend on it. With 2, a helper thread polls briefly after each render to
+            pick up the next one fast; use 1 when several envs run in parallel
+            processes (vectorised RL) so they do not compete for cores.
         shaping_coef: Weight of the optional potential-based shaping term (0: off).
     """
 

@@ -92,6 +92,7 @@ class Simulator:
             else None
         )
         self.goal_radius_cells = cfg.goal_radius_steps * cfg.step_cells
+        self._heading_of_action = 2.0 * math.pi * np.arange(cfg.num_actions) / cfg.num_headings
 
     def initial_state(self, world: World) -> SimState:
         """All robots at the world's start, the map revealed by their first scan."""
@@ -125,28 +126,30 @@ class Simulator:
         positions, moved = sensing.move(
             world.occupancy, state.positions, actions, cfg.step_cells, cfg.num_headings
         )
-        headings = np.where(
-            moved > 0, 2.0 * math.pi * actions / cfg.num_headings, state.headings
-        ).astype(np.float64)
+        headings = np.where(moved > 0, self._heading_of_action[actions], state.headings)
         travelled = state.travelled_cells + moved
         cells = np.floor(positions + 0.5).astype(np.int64)
-        known = self.laser.scan(world.occupancy, state.known, cells)
-        after = replace(
-            state,
+        after = SimState(
             positions=positions,
             headings=headings,
             travelled_cells=travelled,
-            known=known,
+            known=self.laser.scan(world.occupancy, state.known, cells),
             steps=state.steps + 1,
-            failed=bool((travelled > cfg.max_distance_cells).any()),
+            first_arrival=state.first_arrival,
+            cost_cells=state.cost_cells,
+            failed=bool(travelled.max() > cfg.max_distance_cells),
         )
         return self._arrivals(world, after)
 
     def _arrivals(self, world: World, state: SimState) -> SimState:
+        """Record the first robot (lowest index) that has reached the goal, if any."""
         if state.reached_goal:
             return state
-        goal = np.array(world.goal_cell, dtype=np.float64)
-        near = np.hypot(*(state.positions - goal).T) <= self.goal_radius_cells
+        goal = world.goal_cell
+        offset = state.positions - np.array(goal, dtype=np.float64)
+        near = (offset * offset).sum(axis=1) <= self.goal_radius_cells**2
+        if not near.any():
+            return state
         for i in np.flatnonzero(near):
             if sensing.segment_clear(world.occupancy, state.positions[i], goal):
                 return replace(

@@ -139,6 +139,7 @@ class NavigationEnv(ParallelEnv):
         self._state: SimState | None = None
         self._trails: list[list[tuple[float, float]]] = []
         self._panoramas: np.ndarray | None = None
+        self._goal_xy = np.zeros(2, dtype=np.float32)
         self._reward_total = 0.0
         self._potential = 0.0
 
@@ -219,6 +220,8 @@ class NavigationEnv(ParallelEnv):
         world = generate(self.world_kind, world_seed, self.world_config)
         state = self._sim.initial_state(world)
         self._world, self._state = world, state
+        self._goal_xy = np.array([world.goal.x, world.goal.y], dtype=np.float32)
+        self._goal_xy.flags.writeable = False
         self.agents = list(self.possible_agents)
         self._trails = [[(float(r), float(c))] for r, c in state.positions]
         self._reward_total = 0.0
@@ -284,7 +287,7 @@ class NavigationEnv(ParallelEnv):
             raise RuntimeError("call reset() before step()")
         if not self.agents:
             raise RuntimeError("the episode is over (every agent is done); call reset()")
-        if not isinstance(actions, Mapping):
+        if not isinstance(actions, dict) and not isinstance(actions, Mapping):
             raise TypeError(
                 f"actions must be a dict {{agent: action}}, got {type(actions).__name__}"
             )
@@ -302,19 +305,20 @@ class NavigationEnv(ParallelEnv):
                     f"of {self.agents}"
                 )
             action = actions[agent]
-            if isinstance(action, np.ndarray) and action.shape == ():
-                action = action[()]
-            if isinstance(action, (bool, np.bool_)) or not isinstance(action, numbers.Integral):
-                raise TypeError(
-                    f"action for {agent!r} must be an integer in [0, {n}), "
-                    f"got {type(action).__name__} {action!r}"
-                )
+            if type(action) is not int:  # the common case is checked without ABCs
+                if isinstance(action, np.ndarray) and action.shape == ():
+                    action = action[()]
+                if isinstance(action, (bool, np.bool_)) or not isinstance(action, numbers.Integral):
+                    raise TypeError(
+                        f"action for {agent!r} must be an integer in [0, {n}), "
+                        f"got {type(action).__name__} {action!r}"
+                    )
             if not 0 <= action < n:
                 raise ValueError(
                     f"action for {agent!r} must be in [0, {n}) ({n - 1} headings and "
                     f"{n - 1} = stay), got {action}"
                 )
-            out[i] = int(action)
+            out[i] = action
         return out
 
     def _agent_index(self, agent: str, where: str) -> int:
@@ -329,23 +333,23 @@ class NavigationEnv(ParallelEnv):
 
     def _observations(self, state: SimState) -> dict[str, dict[str, np.ndarray]]:
         res = self._sim.resolution_m
-        world = self.world
         masks = self._sim.action_masks(state)
-        xy = np.ascontiguousarray(state.positions[:, ::-1] * res, dtype=np.float32)
-        yaw = np.arctan2(np.sin(state.headings), np.cos(state.headings)).astype(np.float32)
-        goal = np.array([world.goal.x, world.goal.y], dtype=np.float32)
-        panoramas = self._sim.panoramas(world, state) if self.cfg.camera else None
+        robots = (state.positions[:, ::-1] * res).astype(np.float32)
+        yaw = np.arctan2(np.sin(state.headings), np.cos(state.headings))
+        poses = np.column_stack([robots, yaw]).astype(np.float32)
+        panoramas = self._sim.panoramas(self.world, state) if self.cfg.camera else None
         self._panoramas = panoramas  # render() reuses them
-        known = state.known  # read-only, shared by every robot's observation
-        robots = xy.copy()
-        robots.flags.writeable = False
+        goal = self._goal_xy.copy()  # fresh each step, as Gymnasium's checker demands
+        # Every robot's observation shares these read-only arrays: no copies per robot.
+        for array in (masks, robots, poses, goal):
+            array.flags.writeable = False
         out = {}
         for agent in self.agents:
             i = self._index[agent]
-            obs = {"action_mask": masks[i], "goal": goal.copy(), "map": known}
+            obs = {"action_mask": masks[i], "goal": goal, "map": state.known}
             if panoramas is not None:
                 obs["panorama"] = panoramas[i]
-            obs["pose"] = np.array([xy[i, 0], xy[i, 1], yaw[i]], dtype=np.float32)
+            obs["pose"] = poses[i]
             obs["robots"] = robots
             out[agent] = obs
         return out
