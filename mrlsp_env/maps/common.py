@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 
 from mrlsp_env import grid
-from mrlsp_env.maps.world import FREE
+from mrlsp_env.maps.world import FREE, Pose
 
 StartMode = Literal["midpoint", "generator"]
 START_MODES: tuple[str, ...] = ("midpoint", "generator")
@@ -79,3 +79,26 @@ def path_midpoint(
     d_row, d_col = float(ahead[0] - behind[0]), float(ahead[1] - behind[1])
     yaw = math.atan2(d_row, d_col) if (d_row or d_col) else 0.0
     return (row, col), yaw
+
+
+def place_start_and_goal(
+    occupancy: np.ndarray,
+    start_cell: tuple[int, int],
+    start_yaw: float,
+    goal_cell: tuple[int, int],
+    resolution_m: float,
+    start_mode: StartMode,
+) -> tuple[Pose, Pose, Pose]:
+    """Apply the start rule to a generator's start and goal.
+
+    Returns:
+        ``(start, goal, generator_start)`` poses: with ``"midpoint"`` the start is the
+        midpoint of the known-map shortest path (:func:`path_midpoint`), with
+        ``"generator"`` it is the generator's start.
+    """
+    generator_start = Pose.from_cell(*start_cell, resolution_m, yaw=start_yaw)
+    goal = Pose.from_cell(*goal_cell, resolution_m)
+    if start_mode == "midpoint":
+        (row, col), yaw = path_midpoint(occupancy, start_cell, goal_cell)
+        return Pose.from_cell(row, col, resolution_m, yaw=yaw), goal, generator_start
+    return generator_start, goal, generator_start

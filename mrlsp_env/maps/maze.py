@@ -39,9 +39,9 @@ from mrlsp_env.maps.common import (
     check_positive_int,
     check_seed,
     check_start_mode,
-    path_midpoint,
+    place_start_and_goal,
 )
-from mrlsp_env.maps.world import Pose, Semantic, World, occupancy_from_semantic
+from mrlsp_env.maps.world import Semantic, World, occupancy_from_semantic
 
 __all__ = [
     "LatticeCell",
@@ -411,13 +411,9 @@ def generate(seed: int, cfg: MazeConfig | None = None) -> World:
     start_cell = (int(guide_path[0, 0]), int(guide_path[0, 1]))
     goal_cell = (int(guide_path[-1, 0]), int(guide_path[-1, 1]))
     d_row, d_col = (int(v) for v in guide_path[1] - guide_path[0])
-    generator_start = Pose.from_cell(*start_cell, res, yaw=math.atan2(d_row, d_col))
-    goal = Pose.from_cell(*goal_cell, res)
-    if cfg.start_mode == "midpoint":
-        (row, col), yaw = path_midpoint(occupancy, start_cell, goal_cell)
-        start = Pose.from_cell(row, col, res, yaw=yaw)
-    else:
-        start = generator_start
+    start, goal, generator_start = place_start_and_goal(
+        occupancy, start_cell, math.atan2(d_row, d_col), goal_cell, res, cfg.start_mode
+    )
 
     return World(
         kind="maze",

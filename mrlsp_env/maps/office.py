@@ -58,9 +58,9 @@ from mrlsp_env.maps.common import (
     check_positive_int,
     check_seed,
     check_start_mode,
-    path_midpoint,
+    place_start_and_goal,
 )
-from mrlsp_env.maps.world import FREE, Pose, Semantic, World, occupancy_from_semantic
+from mrlsp_env.maps.world import FREE, Semantic, World, occupancy_from_semantic
 
 __all__ = ["OfficeConfig", "generate"]
 
@@ -687,13 +687,9 @@ def generate(seed: int, cfg: OfficeConfig | None = None) -> World:
 
     start_cell, goal_cell, path = found
     res = cfg.resolution_m
-    generator_start = Pose.from_cell(*start_cell, res, yaw=_start_heading(path))
-    goal = Pose.from_cell(*goal_cell, res)
-    if cfg.start_mode == "midpoint":
-        (row, col), yaw = path_midpoint(occupancy, start_cell, goal_cell)
-        start = Pose.from_cell(row, col, res, yaw=yaw)
-    else:
-        start = generator_start
+    start, goal, generator_start = place_start_and_goal(
+        occupancy, start_cell, _start_heading(path), goal_cell, res, cfg.start_mode
+    )
 
     return World(
         kind="office",

@@ -45,6 +45,7 @@ struct Array<T> {
     shape: Vec<usize>,
 }
 
+/// A C-contiguous `ndim`-D array of `dtype` copied into Rust memory.
 fn read_array<T: Element + Copy>(
     py: Python<'_>,
     name: &str,
@@ -52,25 +53,7 @@ fn read_array<T: Element + Copy>(
     dtype: &str,
     ndim: usize,
 ) -> PyResult<Array<T>> {
-    let buffer = PyBuffer::<T>::get(obj).map_err(|_| {
-        let got = obj
-            .getattr("dtype")
-            .map(|d| d.to_string())
-            .unwrap_or_else(|_| obj.get_type().name().unwrap_or("?").to_string());
-        PyTypeError::new_err(format!("{name} must be a numpy array of dtype {dtype}, got {got}"))
-    })?;
-    if buffer.dimensions() != ndim {
-        return Err(PyValueError::new_err(format!(
-            "{name} must be {ndim}-D, got {}-D with shape {:?}",
-            buffer.dimensions(),
-            buffer.shape()
-        )));
-    }
-    if !buffer.is_c_contiguous() {
-        return Err(PyValueError::new_err(format!(
-            "{name} must be C-contiguous; pass numpy.ascontiguousarray({name})"
-        )));
-    }
+    let buffer = checked_buffer::<T>(name, obj, dtype, ndim)?;
     let data = buffer.to_vec(py)?;
     Ok(Array { data, shape: buffer.shape().to_vec() })
 }
@@ -180,8 +163,8 @@ fn fresh_array<'py, T: Element>(py: Python<'py>, shape: &[usize], dtype: &str) -
     Ok((out, data))
 }
 
-/// The buffer of a C-contiguous `ndim`-D array of `dtype`, checked as [`read_array`]
-/// checks, for reading straight into Rust-owned or fresh numpy memory.
+/// The buffer of a C-contiguous `ndim`-D array of `dtype`, or a `TypeError` /
+/// `ValueError` that names `name` and says what is allowed.
 fn checked_buffer<T: Element>(name: &str, obj: &PyAny, dtype: &str, ndim: usize) -> PyResult<PyBuffer<T>> {
     let buffer = PyBuffer::<T>::get(obj).map_err(|_| {
         let got = obj
