@@ -103,14 +103,7 @@ fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) ->
     let cells = read_cells(py, "sources", sources)?;
     let shape = grid_shape(&mask.shape);
     // Written straight into the numpy array: one fresh buffer instead of two copies.
-    let out = empty_array(py, &mask.shape, "float64")?;
-    let buffer = PyBuffer::<f64>::get(out)?;
-    let cells_out = buffer
-        .as_mut_slice(py)
-        .ok_or_else(|| PyRuntimeError::new_err("numpy.empty returned a read-only array"))?;
-    // SAFETY: `Cell<f64>` has the layout of `f64`, and the array was created just above
-    // and is not yet visible to any Python code, so this is the only reference to it.
-    let dist = unsafe { std::slice::from_raw_parts_mut(cells_out.as_ptr() as *mut f64, cells_out.len()) };
+    let (out, dist) = fresh_array::<f64>(py, &mask.shape, "float64")?;
     run(py, || WORKSPACE.with(|ws| ws.borrow_mut().distance_field_into(&mask.data, shape, &cells, dist)))?;
     Ok(out)
 }
