@@ -100,3 +100,28 @@ def segment_cells(
     start_row: float, start_col: float, end_row: float, end_col: float
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
     """Cells ``int64[k, 2]``, entry distances [cells] and corner flags of a segment."""
+
+def frontier_mask(known: npt.NDArray[np.int8]) -> npt.NDArray[np.uint8]:
+    """``uint8[rows, cols]``: 1 on unknown cells with a free 8-neighbour (frontier cells)."""
+
+def extract_frontiers(
+    known: npt.NDArray[np.int8],
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
+]:
+    """Frontier cells ``int64[K, 2]``, offsets ``int64[m + 1]``, centroids, points ``[m, 2]``."""
+
+def subgoal_distances(
+    known: npt.NDArray[np.int8],
+    robot_cells: npt.NDArray[np.int64],
+    frontier_points: npt.NDArray[np.int64],
+    frontier_cells: npt.NDArray[np.int64],
+    goal_cell: tuple[int, int],
+    between_frontiers: bool,
+) -> tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64] | None,
+    npt.NDArray[np.float64],
+]:
+    """Robot-frontier, frontier-goal, frontier-frontier (or None), robot-goal [cells]."""

@@ -9,6 +9,7 @@
 
 pub mod camera;
 pub mod error;
+pub mod frontier;
 pub mod grid;
 pub mod laser;
 pub mod motion;

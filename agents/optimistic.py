@@ -1,0 +1,190 @@
+"""The optimistic planner: distinct frontiers by linear sum assignment (DESIGN.md section 6).
+
+The non-learned LSA baseline of MR-LSP (Khanal and Stein, ICRA 2023): unknown space is
+assumed free, so robot ``i`` reaching the goal through frontier ``s`` costs
+``C[i, s] = d_i(s) + d_goal(s)`` (robot to frontier through known free space, frontier to
+goal through unknown space, from :func:`mrlsp_env.subgoals.subgoal_distances`). Robots
+get distinct frontiers by ``scipy.optimize.linear_sum_assignment`` (Hungarian); with
+fewer frontiers than robots, the robots left over are assigned again among all frontiers
+until every robot has one.
+
+The rules every frontier planner here shares live in :class:`FrontierPlanner`: frontiers
+no robot can reach, or from which the goal cannot be reached, are dropped; once the goal
+is seen (known free and reachable through known free cells) every robot drives to it;
+with no frontiers left every robot drives to the goal optimistically (through unknown
+space). A frontier that a robot assigned to it cannot get any closer to (the navigation
+layer's "stay": e.g. unknown cells behind a wall corner that no scan reveals and no move
+reaches) is *blocked* while its cells are unchanged, and the team is assigned again
+without it, so no robot waits forever in front of it.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from agents.navigation import Navigator, Target, TeamView, goal_seen, team_view
+from agents.protocol import TaskInfo
+from mrlsp_env.maps.world import World
+
+__all__ = ["FrontierPlanner", "OptimisticAgent", "assign_distinct"]
+
+_log = logging.getLogger(__name__)
+
+#: An assignment rule: ``(robot_to_frontier[n, m], frontier_to_goal[m]) -> int64[n]``
+#: columns (-1: no frontier for that robot).
+AssignRule = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def assign_distinct(cost: np.ndarray) -> np.ndarray:
+    """Assign each robot (row) a frontier (column), distinct while there are enough.
+
+    Linear sum assignment over all frontiers; the robots left over when there are fewer
+    frontiers than robots are assigned again among all frontiers, until every robot
+    with a finite entry has one.
+
+    Args:
+        cost: ``float64[n, m]``, ``inf`` where a robot cannot use a frontier.
+
+    Returns:
+        ``int64[n]`` the column of each robot, -1 for robots with no finite entry.
+    """
+    cost = np.asarray(cost, dtype=np.float64)
+    n, m = cost.shape
+    result = np.full(n, -1, dtype=np.int64)
+    finite = np.isfinite(cost)
+    if m == 0 or not finite.any():
+        return result
+    # Any finite assignment beats one that uses an infinite entry.
+    big = float(np.abs(cost[finite]).sum()) * 2.0 + 1.0
+    bounded = np.where(finite, cost, big)
+    remaining = np.flatnonzero(finite.any(axis=1))
+    while remaining.size:
+        rows, cols = linear_sum_assignment(bounded[remaining])
+        good = finite[remaining[rows], cols]
+        result[remaining[rows[good]]] = cols[good]
+        remaining = remaining[result[remaining] < 0]
+    return result
+
+
+class FrontierPlanner:
+    """Frontier bookkeeping and driving shared by the frontier planners (composition).
+
+    Args:
+        task: The task description.
+        assign: The planner's assignment rule.
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+    """
+
+    def __init__(self, task: TaskInfo, assign: AssignRule, inflation_radius_cells: float) -> None:
+        """Start an episode's bookkeeping (a fresh frontier tracker)."""
+        from mrlsp_env import subgoals
+
+        self.task = task
+        self.navigator = Navigator(task, inflation_radius_cells)
+        self._assign = assign
+        self._tracker = subgoals.FrontierTracker()
+        self._subgoals = subgoals
+        self.blocked: set[int] = set()
+        self.last_assignment: dict[str, int | None] = {}
+        self.last_candidates: tuple[int, ...] = ()
+
+    def act(self, observations: dict[str, dict]) -> dict[str, int]:
+        """Plan targets for the team and drive every robot one step toward its own."""
+        view = team_view(observations, self.task)
+        if goal_seen(self.navigator, view):
+            targets = [Target.goal(view.goal_cell, through_unknown=False)] * len(view.agents)
+            self.last_candidates = ()
+            return self._drive(view, targets)
+        frontiers = list(self._tracker.update(view.known))
+        self.blocked &= {int(f.id) for f in frontiers}
+        to_frontier = np.zeros((len(view.agents), len(frontiers)))
+        to_goal = np.zeros(len(frontiers))
+        if frontiers:
+            dist = self._subgoals.subgoal_distances(
+                view.known, view.cells, frontiers, view.goal_cell
+            )
+            to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
+            to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)
+        reachable = np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
+        while True:
+            open_ids = np.array([int(f.id) not in self.blocked for f in frontiers], dtype=bool)
+            keep = np.flatnonzero(reachable & open_ids)
+            self.last_candidates = tuple(int(frontiers[s].id) for s in keep)
+            columns = self._assign(to_frontier[:, keep], to_goal[keep])
+            targets = [
+                Target.goal(view.goal_cell, through_unknown=True)
+                if s < 0
+                else Target(
+                    np.asarray(frontiers[keep[s]].cells, dtype=np.int64),
+                    False,
+                    int(frontiers[keep[s]].id),
+                )
+                for s in columns
+            ]
+            actions = self._drive(view, targets)
+            stuck = {
+                t.frontier_id
+                for t, agent in zip(targets, view.agents, strict=True)
+                if t.frontier_id is not None and actions[agent] == self.task.stay_action
+            }
+            if not stuck:
+                return actions
+            _log.debug("frontiers %s cannot be approached; blocking them", sorted(stuck))
+            self.blocked |= stuck
+
+    def _drive(self, view: TeamView, targets: list[Target]) -> dict[str, int]:
+        self.last_assignment = {
+            agent: target.frontier_id for agent, target in zip(view.agents, targets, strict=True)
+        }
+        return self.navigator.drive(view, targets)
+
+
+class OptimisticAgent:
+    """Optimistic multi-robot planner (linear sum assignment of frontiers).
+
+    Attributes:
+        last_assignment: ``{agent: frontier id}`` of the last :meth:`act` call; ``None``
+            for a robot heading for the goal.
+
+    Args:
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+    """
+
+    name = "optimistic"
+    uses_true_world = False
+
+    def __init__(self, inflation_radius_cells: float = 1.0) -> None:
+        """Store the settings; :meth:`reset` prepares an episode."""
+        self.inflation_radius_cells = float(inflation_radius_cells)
+        self._planner: FrontierPlanner | None = None
+
+    @staticmethod
+    def assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
+        """Distinct frontiers minimising the total ``d_i(s) + d_goal(s)``."""
+        return assign_distinct(to_frontier + to_goal[None, :])
+
+    def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
+        """Start an episode (the planner is deterministic; ``world`` must be None)."""
+        if world is not None:
+            raise ValueError(f"{type(self).__name__} sees only observations; pass world=None")
+        self._planner = FrontierPlanner(task, self.assign, self.inflation_radius_cells)
+
+    @property
+    def last_assignment(self) -> dict[str, int | None]:
+        """``{agent: frontier id}`` chosen by the last :meth:`act` (``None``: the goal)."""
+        return {} if self._planner is None else dict(self._planner.last_assignment)
+
+    @property
+    def last_candidates(self) -> tuple[int, ...]:
+        """Ids of the frontiers the last :meth:`act` assigned among (empty: goal seen)."""
+        return () if self._planner is None else self._planner.last_candidates
+
+    def act(self, observations: dict[str, dict]) -> dict[str, int]:
+        """Assign robots to frontiers and move each one toward its own."""
+        if self._planner is None:
+            raise RuntimeError("call reset(task) before act()")
+        return self._planner.act(observations)

@@ -1,0 +1,65 @@
+"""Planner registry: build any planner by name (the benchmark runner's entry point).
+
+Example:
+    >>> from agents import make_agent
+    >>> make_agent("optimistic").name
+    'optimistic'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from agents.known_map import KnownMapAgent
+from agents.nearest_frontier import NearestFrontierAgent
+from agents.optimistic import OptimisticAgent
+from agents.protocol import Agent
+
+__all__ = ["PLANNERS", "make_agent", "register_planner"]
+
+#: Factories of the registered planners, by name; ``factory(**kwargs)`` builds one.
+PLANNERS: dict[str, Callable[..., Agent]] = {
+    "known_map": KnownMapAgent,
+    "optimistic": OptimisticAgent,
+    "nearest_frontier": NearestFrontierAgent,
+}
+
+
+def register_planner(name: str, factory: Callable[..., Agent], *, replace: bool = False) -> None:
+    """Add a planner to :data:`PLANNERS`.
+
+    Args:
+        name: Registry name (what :func:`make_agent` takes).
+        factory: Callable that builds the agent from keyword arguments.
+        replace: Allow replacing a planner already registered under ``name``.
+
+    Raises:
+        TypeError: ``name`` is not a string or ``factory`` is not callable.
+        ValueError: ``name`` is empty or taken and ``replace`` is False.
+    """
+    if not isinstance(name, str) or not name:
+        raise (TypeError if not isinstance(name, str) else ValueError)(
+            f"planner name must be a non-empty string, got {name!r}"
+        )
+    if not callable(factory):
+        raise TypeError(f"factory for planner {name!r} must be callable, got {factory!r}")
+    if name in PLANNERS and not replace:
+        raise ValueError(f"planner {name!r} is already registered; pass replace=True to replace it")
+    PLANNERS[name] = factory
+
+
+def make_agent(name: str, **kwargs: Any) -> Agent:
+    """Build the planner registered as ``name`` with ``kwargs``.
+
+    Raises:
+        ValueError: no planner is registered as ``name``; the message lists the
+            registered ones.
+    """
+    try:
+        factory = PLANNERS[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown planner {name!r}; registered planners: {sorted(PLANNERS)}"
+        ) from None
+    return factory(**kwargs)

@@ -1,0 +1,562 @@
+"""Leaderboard tables, paired statistics and plots from a run's ``results.jsonl``.
+
+Run::
+
+    python -m benchmarks.leaderboard benchmarks/results/leaderboard
+
+to rebuild the files of a results folder (``benchmarks.run`` does this after its
+episodes). ``LEADERBOARD.md``, ``leaderboard.csv``, ``paired.csv`` and the scatter plots
+are a pure function of ``results.jsonl`` and ``config.json``: the same results give
+byte-identical files. What measures time or names the machine (planner time per step,
+episodes per minute, command, commit, machine) goes to ``TIMING.md`` and
+``run_info.json`` instead.
+
+Tables follow the paper's (DESIGN.md section 8): per world, rows are planners and
+columns team sizes. Mean cost counts successful episodes only; failures (including
+episodes whose planner raised) count in the success rate. Paired differences compare
+two planners on the seeds where both succeeded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import itertools
+import json
+import math
+import os
+import platform
+import sys
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+
+#: Paper's mean cost per episode [grid cells] (DESIGN.md section 8), by world, then
+#: planner name in ``agents.registry``, then team size.
+PAPER_COST_CELLS: dict[str, dict[str, dict[int, float]]] = {
+    "maze": {
+        "optimistic": {1: 207.50, 2: 144.88, 3: 144.44},
+        "lsa_lsp": {1: 162.46, 2: 133.12, 3: 132.66},
+        "mrlsp": {1: 162.46, 2: 134.22, 3: 132.30},
+        "known_map": {1: 130.55, 2: 130.55, 3: 130.55},
+    },
+    "office": {
+        "optimistic": {1: 206.90, 2: 167.56, 3: 156.25},
+        "lsa_lsp": {1: 159.84, 2: 161.96, 3: 158.23},
+        "mrlsp": {1: 159.84, 2: 145.28, 3: 149.10},
+        "known_map": {1: 129.48, 2: 129.48, 3: 129.48},
+    },
+}
+#: Other names the learned planners may be registered under.
+PAPER_ALIASES: dict[str, str] = {"mr_lsp": "mrlsp", "lsalsp": "lsa_lsp", "lsa-lsp": "lsa_lsp"}
+KNOWN_MAP = "known_map"
+CONFIDENCE = 0.95
+
+
+@dataclass(frozen=True)
+class CellStats:
+    """Statistics of one (world, planner, team size) cell.
+
+    Attributes:
+        episodes: Episodes recorded.
+        successes: Episodes that reached the goal.
+        errors: Episodes whose planner or env raised.
+        mean_cost_m: Mean cost of the successful episodes [m] (``nan`` if none).
+        se_cost_m: Standard error of that mean [m] (``nan`` below 2 successes).
+        ci_low_m: Lower end of its 95% t confidence interval [m].
+        ci_high_m: Upper end [m].
+        ratio_to_known: Mean cost over the known-map planner's mean cost on the seeds
+            where both succeeded (``nan`` without known-map results).
+    """
+
+    episodes: int
+    successes: int
+    errors: int
+    mean_cost_m: float
+    se_cost_m: float
+    ci_low_m: float
+    ci_high_m: float
+    ratio_to_known: float
+
+    @property
+    def success_rate(self) -> float:
+        """Successes over episodes."""
+        return self.successes / self.episodes if self.episodes else math.nan
+
+
+@dataclass(frozen=True)
+class PairedDiff:
+    """Paired difference of cost, planner ``a`` minus planner ``b``, on shared seeds.
+
+    Attributes:
+        world: World kind.
+        robots: Team size.
+        a: First planner.
+        b: Second planner.
+        seeds: Seeds where both succeeded.
+        mean_diff_m: Mean of ``cost_a - cost_b`` [m].
+        ci_low_m: Lower end of the 95% t confidence interval [m].
+        ci_high_m: Upper end [m].
+        p_value: Two-sided paired t-test p value (``nan`` when undefined).
+    """
+
+    world: str
+    robots: int
+    a: str
+    b: str
+    seeds: int
+    mean_diff_m: float
+    ci_low_m: float
+    ci_high_m: float
+    p_value: float
+
+
+def _mean_ci(values: Sequence[float]) -> tuple[float, float, float, float]:
+    """Mean, standard error and 95% t interval of ``values`` (``nan`` where undefined)."""
+    n = len(values)
+    if n == 0:
+        return math.nan, math.nan, math.nan, math.nan
+    mean = math.fsum(values) / n
+    if n < 2:
+        return mean, math.nan, math.nan, math.nan
+    var = math.fsum((v - mean) ** 2 for v in values) / (n - 1)
+    se = math.sqrt(var / n)
+    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) * se
+    return mean, se, mean - half, mean + half
+
+
+def _costs(records: Iterable[Mapping[str, Any]]) -> dict[tuple[str, str, int], dict[int, float]]:
+    """``(world, planner, robots) -> {seed: cost_m}`` of the successful episodes."""
+    out: dict[tuple[str, str, int], dict[int, float]] = {}
+    for r in records:
+        key = (r["world"], r["planner"], int(r["robots"]))
+        costs = out.setdefault(key, {})
+        if r["success"] and r["cost_m"] is not None and r["error"] is None:
+            costs[int(r["seed"])] = float(r["cost_m"])
+    return out
+
+
+def cell_stats(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, int], CellStats]:
+    """Statistics of every (world, planner, robots) cell present in ``records``."""
+    costs = _costs(records)
+    counts: dict[tuple[str, str, int], list[int]] = {}
+    for r in records:
+        c = counts.setdefault((r["world"], r["planner"], int(r["robots"])), [0, 0, 0])
+        c[0] += 1
+        c[1] += int(bool(r["success"]) and r["error"] is None)
+        c[2] += int(r["error"] is not None)
+    out = {}
+    for key in sorted(counts):
+        world, _, robots = key
+        by_seed = costs[key]
+        values = [by_seed[s] for s in sorted(by_seed)]
+        mean, se, lo, hi = _mean_ci(values)
+        known = costs.get((world, KNOWN_MAP, robots), {})
+        shared = sorted(set(by_seed) & set(known))
+        ratio = (
+            math.fsum(by_seed[s] for s in shared) / math.fsum(known[s] for s in shared)
+            if shared and math.fsum(known[s] for s in shared) > 0
+            else math.nan
+        )
+        episodes, successes, errors = counts[key]
+        out[key] = CellStats(episodes, successes, errors, mean, se, lo, hi, ratio)
+    return out
+
+
+def paired_diffs(records: Sequence[Mapping[str, Any]]) -> list[PairedDiff]:
+    """Paired cost differences of every pair of planners, per world and team size."""
+    costs = _costs(records)
+    out = []
+    groups = sorted({(w, r) for w, _, r in costs})
+    for world, robots in groups:
+        names = sorted(p for w, p, r in costs if (w, r) == (world, robots))
+        for a, b in itertools.combinations(names, 2):
+            ca, cb = costs[(world, a, robots)], costs[(world, b, robots)]
+            seeds = sorted(set(ca) & set(cb))
+            diffs = [ca[s] - cb[s] for s in seeds]
+            mean, se, lo, hi = _mean_ci(diffs)
+            if len(diffs) >= 2 and se > 0:
+                p_value = float(stats.ttest_rel([ca[s] for s in seeds], [cb[s] for s in seeds])[1])
+            elif len(diffs) >= 2:  # identical differences: the interval is a point
+                lo = hi = mean
+                p_value = math.nan
+            else:
+                p_value = math.nan
+            out.append(PairedDiff(world, robots, a, b, len(seeds), mean, lo, hi, p_value))
+    return out
+
+
+def paper_cost(world: str, planner: str, robots: int) -> float:
+    """The paper's mean cost [grid cells] for this cell, or ``nan`` if it has none."""
+    name = PAPER_ALIASES.get(planner, planner)
+    return PAPER_COST_CELLS.get(world, {}).get(name, {}).get(robots, math.nan)
+
+
+def paper_ratio(world: str, planner: str, robots: int) -> float:
+    """The paper's cost over its known-map cost, or ``nan``."""
+    known = paper_cost(world, KNOWN_MAP, robots)
+    return paper_cost(world, planner, robots) / known
+
+
+# ---- formatting -----------------------------------------------------------------------
+
+
+def _f(value: float, digits: int = 2) -> str:
+    return "-" if math.isnan(value) else f"{value:.{digits}f}"
+
+
+def _robots(n: int) -> str:
+    return f"{n} robot{'s' if n != 1 else ''}"
+
+
+def _cost_text(c: CellStats) -> str:
+    if math.isnan(c.se_cost_m):  # fewer than 2 successes: no spread to show
+        return _f(c.mean_cost_m)
+    return f"{_f(c.mean_cost_m)} +- {_f(c.se_cost_m)} ({_f(c.ci_low_m)} to {_f(c.ci_high_m)})"
+
+
+def _ratio_text(
+    cells: Mapping[tuple[str, str, int], CellStats], world: str, planner: str, robots: int
+) -> str:
+    cell = cells.get((world, planner, robots))
+    ours = "-" if cell is None else _f(cell.ratio_to_known, 3)
+    return f"{ours} / {_f(paper_ratio(world, planner, robots), 3)}"
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|---" + "|---:" * (len(header) - 1) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
+
+
+def markdown(
+    cells: Mapping[tuple[str, str, int], CellStats],
+    diffs: Sequence[PairedDiff],
+    config: Mapping[str, Any],
+    plots: Sequence[str],
+) -> str:
+    """``LEADERBOARD.md``: per world, the paper-style tables and paired differences."""
+    small = bool(config.get("small_worlds"))
+    lines = [
+        "# Leaderboard",
+        "",
+        f"Settings (`config.json`): `{json.dumps(config, sort_keys=True)}`.",
+        "",
+        "Mean cost [m] is over successful episodes only, +- its standard error, with the"
+        " 95% t confidence interval; failed episodes (timeouts, and episodes whose planner"
+        " raised) count in the success rate and are left out of the mean cost. The ratio"
+        " to known map divides a planner's total cost by the known-map planner's on the"
+        " seeds where both succeeded. The paper's costs (DESIGN.md section 8, 100 test"
+        " maps) are in grid cells, so compare the ratios to known map, not the costs."
+        + (
+            " These are the small test-size worlds: the paper's numbers are for the"
+            " full-size worlds and are shown for reference only."
+            if small
+            else ""
+        ),
+        "",
+        "Planner time per step, episodes per minute, command, commit and machine:"
+        " `TIMING.md` and `run_info.json`.",
+    ]
+    worlds = sorted({w for w, _, _ in cells})
+    for world in worlds:
+        planners = sorted({p for w, p, _ in cells if w == world})
+        robots = sorted({r for w, _, r in cells if w == world})
+        header = ["planner", *(_robots(r) for r in robots)]
+
+        def row(planner: str, fmt: Any, world: str = world, robots: list = robots) -> list[str]:
+            return [
+                planner,
+                *(
+                    fmt(cells[(world, planner, r)]) if (world, planner, r) in cells else "-"
+                    for r in robots
+                ),
+            ]
+
+        lines += ["", f"## {world}", "", "### Mean cost [m] +- standard error (95% CI)", ""]
+        lines += _table(
+            header,
+            (
+                row(
+                    p,
+                    _cost_text,
+                )
+                for p in planners
+            ),
+        )
+        lines += ["", "### Success rate", ""]
+        lines += _table(
+            header,
+            (
+                row(
+                    p,
+                    lambda c: (
+                        f"{c.successes}/{c.episodes} ({100 * c.success_rate:.0f}%)"
+                        + (f", {c.errors} errors" if c.errors else "")
+                    ),
+                )
+                for p in planners
+            ),
+        )
+        lines += ["", "### Ratio to known-map cost (ours / paper)", ""]
+        lines += _table(
+            header,
+            ([p, *(_ratio_text(cells, world, p, r) for r in robots)] for p in planners),
+        )
+        lines += ["", "### Paper: mean cost [grid cells]", ""]
+        lines += _table(
+            header, ([p, *(_f(paper_cost(world, p, r)) for r in robots)] for p in planners)
+        )
+        lines += ["", "### Paired differences of cost, A - B [m] (seeds where both succeeded)", ""]
+        world_diffs = [d for d in diffs if d.world == world]
+        if world_diffs:
+            lines += _table(
+                ["robots", "A", "B", "seeds", "mean A - B", "95% CI", "p (paired t)"],
+                (
+                    [
+                        str(d.robots),
+                        d.a,
+                        d.b,
+                        str(d.seeds),
+                        _f(d.mean_diff_m),
+                        f"{_f(d.ci_low_m)} to {_f(d.ci_high_m)}",
+                        _f(d.p_value, 4),
+                    ]
+                    for d in world_diffs
+                ),
+            )
+        else:
+            lines.append("Only one planner ran: no pairs.")
+    if plots:
+        lines += ["", "## Scatter plots (cost of A vs cost of B per seed)", ""]
+        lines += [f"- [{name}]({name})" for name in plots]
+    return "\n".join(lines) + "\n"
+
+
+def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
+    """``leaderboard.csv``: one row per (world, planner, robots)."""
+    header = (
+        "world,planner,robots,episodes,successes,errors,success_rate,mean_cost_m,se_cost_m,"
+        "ci95_low_m,ci95_high_m,ratio_to_known,paper_cost_cells,paper_ratio_to_known"
+    )
+    lines = [header]
+    for (world, planner, robots), c in sorted(cells.items()):
+        values = [
+            c.success_rate,
+            c.mean_cost_m,
+            c.se_cost_m,
+            c.ci_low_m,
+            c.ci_high_m,
+            c.ratio_to_known,
+            paper_cost(world, planner, robots),
+            paper_ratio(world, planner, robots),
+        ]
+        lines.append(
+            f"{world},{planner},{robots},{c.episodes},{c.successes},{c.errors},"
+            + ",".join("" if math.isnan(v) else f"{v:.6f}" for v in values)
+        )
+    return "\n".join(lines) + "\n"
+
+
+def paired_csv_text(diffs: Sequence[PairedDiff]) -> str:
+    """``paired.csv``: one row per (world, robots, planner pair)."""
+    lines = ["world,robots,a,b,seeds,mean_diff_m,ci95_low_m,ci95_high_m,p_value"]
+    for d in diffs:
+        values = [d.mean_diff_m, d.ci_low_m, d.ci_high_m, d.p_value]
+        lines.append(
+            f"{d.world},{d.robots},{d.a},{d.b},{d.seeds},"
+            + ",".join("" if math.isnan(v) else f"{v:.6f}" for v in values)
+        )
+    return "\n".join(lines) + "\n"
+
+
+def scatter_png(records: Sequence[Mapping[str, Any]], world: str, a: str, b: str) -> bytes:
+    """Paper-style scatter: cost of ``a`` vs cost of ``b`` per seed, one panel per team."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    costs = _costs(records)
+    robots = sorted({r for w, p, r in costs if w == world and p in (a, b)})
+    fig, axes = plt.subplots(1, len(robots), figsize=(4 * len(robots), 4), squeeze=False)
+    for ax, n in zip(axes[0], robots, strict=True):
+        ca, cb = costs.get((world, a, n), {}), costs.get((world, b, n), {})
+        seeds = sorted(set(ca) & set(cb))
+        x, y = [cb[s] for s in seeds], [ca[s] for s in seeds]
+        ax.scatter(x, y, s=12, alpha=0.7)
+        top = max([*x, *y, 1.0]) * 1.05
+        ax.plot([0, top], [0, top], color="black", linewidth=0.8)
+        ax.set_xlim(0, top)
+        ax.set_ylim(0, top)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{b} cost [m]")
+        ax.set_ylabel(f"{a} cost [m]")
+        ax.set_title(f"{world}, {_robots(n)}, seeds where both succeeded: {len(seeds)}")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    # No metadata: the same results give the same bytes.
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+# ---- timing and run information (not deterministic) ---------------------------------------
+
+
+def timing(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Planner time per step [ms] and episodes per minute (per worker), per cell."""
+    groups: dict[tuple[str, str, int], list[Mapping[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["world"], r["planner"], int(r["robots"])), []).append(r)
+    out = []
+    for (world, planner, robots), rs in sorted(groups.items()):
+        decision = [r["decision_ms_mean"] for r in rs if r.get("decision_ms_mean") is not None]
+        wall = [r["wall_s"] for r in rs if r.get("wall_s") is not None]
+        out.append(
+            {
+                "world": world,
+                "planner": planner,
+                "robots": robots,
+                "episodes": len(rs),
+                "decision_ms_per_step": float(np.mean(decision)) if decision else None,
+                "episodes_per_minute_per_worker": 60 * len(wall) / sum(wall)
+                if wall and sum(wall) > 0
+                else None,
+            }
+        )
+    return out
+
+
+def _git_commit() -> str:
+    from benchmarks.bench_grid import _git_commit as commit
+
+    return commit()
+
+
+def machine() -> str:
+    """Platform, CPU count and key package versions."""
+    import scipy
+
+    from mrlsp_env import __version__
+
+    return (
+        f"{platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()},"
+        f" numpy {np.__version__}, scipy {scipy.__version__}, mrlsp-env {__version__}"
+    )
+
+
+def timing_markdown(info: Mapping[str, Any]) -> str:
+    """``TIMING.md``: planner time per step and throughput, with command and machine."""
+    run = info.get("run") or {}
+    lines = [
+        "# Leaderboard timing",
+        "",
+        f"Command: `{run.get('command')}`  ",
+        f"Commit: `{info['commit']}`, date {info['date']}  ",
+        f"Machine: {info['machine']}",
+        "",
+    ]
+    if run.get("episodes_run") is not None:
+        rate = 60 * run["episodes_run"] / run["run_wall_s"] if run.get("run_wall_s") else math.nan
+        lines += [
+            f"Last invocation: {run['episodes_run']} episodes in {run['run_wall_s']:.1f} s"
+            f" with {run.get('workers')} workers ({_f(rate, 1)} episodes per minute).",
+            "",
+        ]
+    rows = [
+        [
+            t["world"],
+            t["planner"],
+            str(t["robots"]),
+            str(t["episodes"]),
+            "-" if t["decision_ms_per_step"] is None else f"{t['decision_ms_per_step']:.3f}",
+            "-"
+            if t["episodes_per_minute_per_worker"] is None
+            else f"{t['episodes_per_minute_per_worker']:.1f}",
+        ]
+        for t in info["timing"]
+    ]
+    lines += _table(
+        ["world", "planner", "robots", "episodes", "planner ms/step", "episodes/min/worker"],
+        rows,
+    )
+    return "\n".join(lines) + "\n"
+
+
+# ---- writing ------------------------------------------------------------------------------
+
+
+def write_all(
+    out: Path,
+    records: Sequence[Mapping[str, Any]],
+    config: Mapping[str, Any],
+    run: Mapping[str, Any] | None = None,
+) -> list[Path]:
+    """Write every leaderboard file of ``records`` into ``out``, atomically.
+
+    Args:
+        out: The results folder.
+        records: The episode records (any order).
+        config: The run configuration of ``config.json``.
+        run: About the invocation (``command``, ``episodes_run``, ``run_wall_s``,
+            ``workers``), for ``run_info.json`` and ``TIMING.md``.
+
+    Returns:
+        The files written.
+    """
+    out = Path(out)
+    cells = cell_stats(records)
+    diffs = paired_diffs(records)
+    written = []
+    plots = []
+    for world in sorted({w for w, _, _ in cells}):
+        planners = sorted({p for w, p, _ in cells if w == world})
+        for a, b in itertools.combinations(planners, 2):
+            name = f"scatter_{world}_{a}_vs_{b}.png"
+            written.append(atomic_write_bytes(out / name, scatter_png(records, world, a, b)))
+            plots.append(name)
+    written.append(atomic_write_text(out / "LEADERBOARD.md", markdown(cells, diffs, config, plots)))
+    written.append(atomic_write_text(out / "leaderboard.csv", csv_text(cells)))
+    written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs)))
+    info = {
+        "commit": _git_commit(),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": machine(),
+        "run": dict(run or {}),
+        "timing": timing(records),
+    }
+    written.append(atomic_write_json(out / "run_info.json", info))
+    written.append(atomic_write_text(out / "TIMING.md", timing_markdown(info)))
+    return written
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Rebuild the leaderboard files of a results folder; returns the exit code."""
+    from benchmarks.run import CONFIG_FILE, RESULTS_FILE, load_results
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("folder", type=Path, help="results folder of benchmarks.run")
+    args = parser.parse_args(argv)
+    config_path = args.folder / CONFIG_FILE
+    if not config_path.exists():
+        parser.error(f"{config_path} not found: is {args.folder} a benchmarks.run folder?")
+    config = json.loads(config_path.read_text(encoding="utf-8"))
+    records = load_results(args.folder / RESULTS_FILE)
+    command = "python -m benchmarks.leaderboard" + "".join(
+        f" {a}" for a in (sys.argv[1:] if argv is None else argv)
+    )
+    write_all(args.folder, records, config, run={"command": command})
+    sys.stdout.write((args.folder / "LEADERBOARD.md").read_text(encoding="utf-8"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

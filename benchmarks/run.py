@@ -1,0 +1,605 @@
+r"""Run the leaderboard: planners x team sizes x seeds x worlds, in parallel and resumably.
+
+Run::
+
+    python -m benchmarks.run --worlds office maze --planners known_map optimistic \\
+        --robots 1 2 3 --seeds 2000-2099 --workers 2
+
+(also installed as ``mrlsp-bench``). Each episode builds its own env (camera off unless
+the planner sets ``needs_camera``) in a worker process and appends one JSON line to
+``OUT/results.jsonl`` as soon as it finishes (flushed and fsynced), so a killed run
+loses at most the episodes in flight: start the same command again and it runs only
+the episodes that are missing. ``OUT/config.json`` holds the settings that change
+results (world sizes, step limit, env settings); a run whose settings differ from the
+stored ones stops with an error instead of mixing results. When the episodes are done,
+:mod:`benchmarks.leaderboard` writes ``LEADERBOARD.md``, ``leaderboard.csv``,
+``paired.csv``, the scatter plots, ``TIMING.md`` and ``run_info.json`` (command,
+commit, machine). ``--quick`` is a preset that finishes in a few minutes on two cores
+(small worlds, ten seeds); ``--video WORLD PLANNER ROBOTS SEED`` records one episode's
+video instead of running the leaderboard.
+
+A planner that raises is recorded with its error (type, message, traceback tail) and
+the run goes on; the leaderboard counts such an episode as a failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import dataclasses
+import json
+import logging
+import multiprocessing
+import os
+import pickle
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from mrlsp_env import maze_v0, office_v0
+from mrlsp_env.io import atomic_write_json, atomic_write_text
+from mrlsp_env.maps import small_config
+from mrlsp_env.maps.__main__ import parse_seeds
+
+log = logging.getLogger("benchmarks.run")
+
+WORLDS: dict[str, Any] = {"office": office_v0, "maze": maze_v0}
+#: Env settings of the small worlds: the small maze's corridors are narrower than the
+#: default goal radius of 3 steps, so the goal is reached at 1 step.
+SMALL_ENV_KWARGS: dict[str, dict[str, Any]] = {"office": {}, "maze": {"goal_radius_steps": 1.0}}
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+DEFAULT_OUT = RESULTS_DIR / "leaderboard"
+DEFAULT_SMALL_OUT = RESULTS_DIR / "leaderboard_small"
+TEST_SEEDS = "2000-2099"
+QUICK_SEEDS = "2000-2009"
+RESULTS_FILE = "results.jsonl"
+CONFIG_FILE = "config.json"
+#: Version of the results format; part of ``config.json``.
+FORMAT_VERSION = 1
+#: Record fields that measure time and so differ between otherwise identical runs.
+TIMING_FIELDS: tuple[str, ...] = ("decision_ms_mean", "reset_ms", "wall_s")
+#: Lines of traceback kept in an error record.
+TRACEBACK_LINES = 12
+
+PlannerFactory = Callable[[], Any]
+EpisodeKey = tuple[str, str, int, int]
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Settings of one leaderboard run (the command-line arguments)."""
+
+    worlds: tuple[str, ...] = ("office", "maze")
+    """Worlds to play, from ``office`` and ``maze``."""
+    planners: tuple[str, ...] = ()
+    """Planner names from ``agents.registry.PLANNERS``; empty means every registered one."""
+    robots: tuple[int, ...] = (1, 2, 3)
+    """Team sizes."""
+    seeds: str = TEST_SEEDS
+    """World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."""
+    workers: int = 2
+    """Worker processes; 0 runs the episodes in this process (for debugging)."""
+    out: Path | None = None
+    """Results folder; ``benchmarks/results/leaderboard`` (``leaderboard_small`` with
+    ``--small``) by default."""
+    max_cycles: int | None = None
+    """Step limit of every episode; the env's default (2500) when not given."""
+    small: bool = False
+    """Play the small test-size worlds (fast; for tests and quick runs)."""
+    quick: bool = False
+    """Preset that finishes in minutes: small worlds and seeds 2000-2009 unless given."""
+    video: tuple[str, str, int, int] | None = None
+    """Record one episode's video instead: ``WORLD PLANNER ROBOTS SEED``."""
+    progress: bool = True
+    """Show a progress bar (only when stderr is a terminal)."""
+
+    @property
+    def small_worlds(self) -> bool:
+        """Whether the run plays the small worlds."""
+        return self.small or self.quick
+
+    @property
+    def out_dir(self) -> Path:
+        """The results folder."""
+        if self.out is not None:
+            return Path(self.out)
+        return DEFAULT_SMALL_OUT if self.small_worlds else DEFAULT_OUT
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Everything a worker needs to play one episode.
+
+    Attributes:
+        world: World kind.
+        planner: Planner name.
+        robots: Team size.
+        seed: World seed (``env.reset(seed=seed)``), also the planner's seed.
+        env_kwargs: Keyword arguments of the env besides ``num_robots`` and ``camera``.
+        small: Use the small world config.
+        factory: A picklable function that builds the planner; ``None`` means
+            ``agents.registry.make_agent(planner)`` in the worker.
+    """
+
+    world: str
+    planner: str
+    robots: int
+    seed: int
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    small: bool = False
+    factory: PlannerFactory | None = None
+
+    @property
+    def key(self) -> EpisodeKey:
+        """``(world, planner, robots, seed)``: what identifies an episode."""
+        return (self.world, self.planner, self.robots, self.seed)
+
+
+def record_key(record: Mapping[str, Any]) -> EpisodeKey:
+    """The ``(world, planner, robots, seed)`` key of a results record."""
+    return (record["world"], record["planner"], int(record["robots"]), int(record["seed"]))
+
+
+# ---- planners -------------------------------------------------------------------------
+
+
+def registered_planners() -> dict[str, PlannerFactory]:
+    """Return ``agents.registry.PLANNERS`` (name -> factory)."""
+    try:
+        from agents import registry
+    except ImportError as err:
+        raise RuntimeError(
+            f"the planner registry agents.registry cannot be imported ({err}); "
+            "install the package with `pip install -e .` from the repository root"
+        ) from err
+    return dict(registry.PLANNERS)
+
+
+def check_names(kind: str, names: Iterable[str], allowed: Iterable[str]) -> tuple[str, ...]:
+    """Return ``names`` as a tuple, or raise ``ValueError`` listing the allowed names."""
+    names, allowed = tuple(names), sorted(allowed)
+    unknown = [n for n in names if n not in allowed]
+    if unknown:
+        raise ValueError(f"unknown {kind} {unknown}; allowed: {allowed}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{kind} {list(names)} name one twice; give each once")
+    return names
+
+
+def _picklable(factory: PlannerFactory) -> PlannerFactory | None:
+    """The factory itself when it can travel to a worker process, else ``None``."""
+    try:
+        pickle.dumps(factory)
+    except (pickle.PicklingError, AttributeError, TypeError):
+        return None
+    return factory
+
+
+def make_planner(spec: EpisodeSpec) -> Any:
+    """Build the planner of ``spec`` in this process."""
+    if spec.factory is not None:
+        return spec.factory()
+    from agents.registry import make_agent
+
+    return make_agent(spec.planner)
+
+
+# ---- one episode ----------------------------------------------------------------------
+
+
+def make_env(spec: EpisodeSpec, camera: bool, render_mode: str | None = None) -> Any:
+    """Build the ``ParallelEnv`` of ``spec``."""
+    world_config = small_config(spec.world) if spec.small else None
+    return WORLDS[spec.world].parallel_env(
+        num_robots=spec.robots,
+        camera=camera,
+        world_config=world_config,
+        render_mode=render_mode,
+        **spec.env_kwargs,
+    )
+
+
+def _reset_planner(planner: Any, env: Any, seed: int) -> None:
+    from agents.protocol import TaskInfo
+
+    world = env.world if planner.uses_true_world else None
+    planner.reset(TaskInfo.from_env(env), world=world, seed=seed)
+
+
+def _error(err: BaseException) -> dict[str, str]:
+    lines = traceback.format_exception(type(err), err, err.__traceback__)
+    tail = "".join(lines).splitlines()[-TRACEBACK_LINES:]
+    return {"type": type(err).__name__, "message": str(err), "traceback": "\n".join(tail)}
+
+
+def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
+    """Play one episode and return its results record; never raises for planner errors.
+
+    Returns:
+        A JSON-ready record: the key fields, ``success``, ``cost_m`` (``None`` unless
+        success), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
+        ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s`` and
+        ``error`` (``None``, or ``type``, ``message`` and ``traceback``).
+    """
+    started = time.perf_counter()
+    record: dict[str, Any] = {
+        "world": spec.world,
+        "planner": spec.planner,
+        "robots": spec.robots,
+        "seed": spec.seed,
+        "success": False,
+        "cost_m": None,
+        "steps": 0,
+        "team_distance_m": None,
+        "distances_m": None,
+        "decision_ms_mean": None,
+        "reset_ms": None,
+        "wall_s": None,
+        "error": None,
+    }
+    decision_s = 0.0
+    try:
+        planner = make_planner(spec)
+        env = make_env(spec, camera=bool(getattr(planner, "needs_camera", False)))
+        observations, infos = env.reset(seed=spec.seed)
+        reset_started = time.perf_counter()
+        _reset_planner(planner, env, spec.seed)
+        record["reset_ms"] = 1e3 * (time.perf_counter() - reset_started)
+        agents = list(env.possible_agents)
+        while env.agents:
+            step_started = time.perf_counter()
+            actions = planner.act(observations)
+            decision_s += time.perf_counter() - step_started
+            observations, _, _, _, infos = env.step(actions)
+            record["steps"] += 1
+        last = infos[agents[0]]
+        record.update(
+            success=bool(last["success"]),
+            cost_m=last["cost_m"],
+            steps=int(last["steps"]),
+            team_distance_m=float(last["team_distance_m"]),
+            distances_m=[float(infos[a]["distance_m"]) for a in agents],
+        )
+    except Exception as err:  # a failing planner is a result, not the end of the run
+        record["error"] = _error(err)
+    if record["steps"]:
+        record["decision_ms_mean"] = 1e3 * decision_s / record["steps"]
+    record["wall_s"] = time.perf_counter() - started
+    return record
+
+
+def record_video(spec: EpisodeSpec, path: Path) -> dict[str, Any]:
+    """Play one episode with the camera on and save its video to ``path``."""
+    from mrlsp_env.video import record_episode
+
+    planner = make_planner(spec)
+    env = make_env(spec, camera=True, render_mode="rgb_array")
+    # The policy resets the planner on the first call: record_episode resets the env.
+    started: list[bool] = []
+
+    def policy(observations: Mapping[str, Any], env: Any) -> Mapping[str, Any]:
+        if not started:
+            _reset_planner(planner, env, spec.seed)
+            started.append(True)
+        return planner.act(dict(observations))
+
+    try:
+        return record_episode(env, path, policy=policy, seed=spec.seed)
+    finally:
+        env.close()
+
+
+# ---- results file ---------------------------------------------------------------------
+
+
+def run_config(settings: Settings) -> dict[str, Any]:
+    """The settings that change episode results, as stored in ``config.json``."""
+    env = {
+        world: {
+            **(SMALL_ENV_KWARGS[world] if settings.small_worlds else {}),
+            **({} if settings.max_cycles is None else {"max_cycles": settings.max_cycles}),
+        }
+        for world in WORLDS
+    }
+    return {"format": FORMAT_VERSION, "small_worlds": settings.small_worlds, "env": env}
+
+
+def check_config(out: Path, config: Mapping[str, Any]) -> None:
+    """Write ``config.json`` in a new folder, or check the stored one equals ``config``.
+
+    Raises:
+        ValueError: The folder holds results of other settings (or results without a
+            ``config.json``); nothing is changed.
+    """
+    path = out / CONFIG_FILE
+    if path.exists():
+        stored = json.loads(path.read_text(encoding="utf-8"))
+        if stored != json.loads(json.dumps(config)):
+            raise ValueError(
+                f"{out} holds results of other settings:\n  stored {json.dumps(stored)}\n"
+                f"  now    {json.dumps(config, sort_keys=True)}\n"
+                "use another --out (or the same settings) to keep results comparable"
+            )
+        return
+    if (out / RESULTS_FILE).exists():
+        raise ValueError(
+            f"{out / RESULTS_FILE} exists but {CONFIG_FILE} does not, so its settings are "
+            "unknown; use another --out"
+        )
+    atomic_write_json(path, config)
+
+
+def load_results(path: Path) -> list[dict[str, Any]]:
+    """Read ``results.jsonl``, repairing a last line cut short by a killed run.
+
+    A truncated or unreadable last line is dropped and the file rewritten atomically
+    without it; a bad line elsewhere raises ``ValueError``. A repeated episode keeps
+    its first record.
+    """
+    if not path.exists():
+        return []
+    text = path.read_text(encoding="utf-8")
+    lines = text.split("\n")
+    complete, tail = lines[:-1], lines[-1]  # tail is "" when the file ends with "\n"
+    records: list[dict[str, Any]] = []
+    repaired = bool(tail)
+    for number, line in enumerate(complete, start=1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            if number == len(complete) and not tail:
+                repaired = True
+                continue
+            raise ValueError(
+                f"{path}:{number} is not valid JSON; fix or remove that line"
+            ) from None
+    if repaired:
+        log.warning("%s: dropping a truncated last line (from an interrupted run)", path)
+        atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in records))
+    unique: dict[EpisodeKey, dict[str, Any]] = {}
+    for record in records:
+        unique.setdefault(record_key(record), record)
+    return list(unique.values())
+
+
+def append_record(path: Path, record: Mapping[str, Any]) -> None:
+    """Append one JSON line to ``path`` and make it durable (flush + fsync)."""
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(json.dumps(record) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def write_sorted(path: Path, records: Iterable[Mapping[str, Any]]) -> None:
+    """Rewrite ``path`` atomically with ``records`` sorted by episode key."""
+    ordered = sorted(records, key=record_key)
+    atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in ordered))
+
+
+# ---- the run --------------------------------------------------------------------------
+
+
+def episode_specs(settings: Settings, planners: Mapping[str, PlannerFactory]) -> list[EpisodeSpec]:
+    """Every episode of ``settings``, checked, in a fixed order."""
+    worlds = check_names("worlds", settings.worlds, WORLDS)
+    names = check_names("planners", settings.planners or sorted(planners), planners)
+    robots = tuple(settings.robots)
+    for n in robots:
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 8:
+            raise ValueError(f"robots must be integers from 1 to 8, got {list(robots)}")
+    if len(set(robots)) != len(robots):
+        raise ValueError(f"robots {list(robots)} name one team size twice")
+    seeds = parse_seeds(settings.seeds)
+    env = run_config(settings)["env"]
+    factories = {name: _picklable(planners[name]) for name in names}
+    return [
+        EpisodeSpec(w, p, r, s, env[w], settings.small_worlds, factories[p])
+        for w in worlds
+        for p in names
+        for r in robots
+        for s in seeds
+    ]
+
+
+def _episodes(specs: Sequence[EpisodeSpec], workers: int) -> Iterable[dict[str, Any]]:
+    """Yield each episode's record as it finishes."""
+    if workers == 0:
+        yield from map(run_episode, specs)
+        return
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        futures = [pool.submit(run_episode, spec) for spec in specs]
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def run_benchmark(
+    settings: Settings,
+    planners: Mapping[str, PlannerFactory] | None = None,
+    command: str | None = None,
+) -> Path:
+    """Run (or resume) the episodes of ``settings`` and write the leaderboard.
+
+    Args:
+        settings: What to run.
+        planners: Name -> planner factory; ``agents.registry.PLANNERS`` by default.
+        command: The command line, for ``run_info.json``.
+
+    Returns:
+        The results folder.
+
+    Raises:
+        ValueError: Unknown names, malformed seeds, or a folder of other settings.
+    """
+    from benchmarks import leaderboard
+
+    if settings.workers < 0:
+        raise ValueError(f"workers must be >= 0, got {settings.workers}")
+    if settings.max_cycles is not None and settings.max_cycles < 1:
+        raise ValueError(f"max_cycles must be a positive integer, got {settings.max_cycles}")
+    planners = registered_planners() if planners is None else planners
+    specs = episode_specs(settings, planners)
+    out = settings.out_dir
+    config = run_config(settings)
+    check_config(out, config)
+    results_path = out / RESULTS_FILE
+    records = load_results(results_path)
+    done = {record_key(r) for r in records}
+    todo = [spec for spec in specs if spec.key not in done]
+    log.info("%s: %d episodes done, %d to run", out, len(specs) - len(todo), len(todo))
+    started = time.perf_counter()
+    disable = not settings.progress or not sys.stderr.isatty()
+    with tqdm(total=len(todo), unit="episode", disable=disable) as bar:
+        for record in _episodes(todo, settings.workers):
+            append_record(results_path, record)
+            records.append(record)
+            if record["error"] is not None:
+                log.warning(
+                    "%s %s %d robots seed %d failed: %s: %s",
+                    *record_key(record),
+                    record["error"]["type"],
+                    record["error"]["message"],
+                )
+            bar.update()
+    write_sorted(results_path, records)
+    leaderboard.write_all(
+        out,
+        records,
+        config,
+        run={
+            "command": command,
+            "episodes_run": len(todo),
+            "run_wall_s": time.perf_counter() - started,
+            "workers": settings.workers,
+        },
+    )
+    return out
+
+
+# ---- command line ---------------------------------------------------------------------
+
+
+def _field_help(name: str) -> str:
+    """The docstring of ``Settings.name`` (attribute docstrings are read from the source)."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(Settings))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    for node, after in zip(body, body[1:], strict=False):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and node.target.id == name
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+        ):
+            return " ".join(str(after.value.value).split())
+    return ""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser; every option's help is the docstring of its field."""
+    parser = argparse.ArgumentParser(
+        prog="mrlsp-bench", description=__doc__.split("\n")[0], allow_abbrev=False
+    )
+    h = _field_help
+    parser.add_argument("--worlds", nargs="+", default=list(Settings.worlds), help=h("worlds"))
+    parser.add_argument("--planners", nargs="+", default=[], help=h("planners"))
+    parser.add_argument(
+        "--robots", nargs="+", type=int, default=list(Settings.robots), help=h("robots")
+    )
+    parser.add_argument("--seeds", default=None, help=h("seeds"))
+    parser.add_argument("--workers", type=int, default=Settings.workers, help=h("workers"))
+    parser.add_argument("--out", type=Path, default=None, help=h("out"))
+    parser.add_argument("--max-cycles", type=int, default=None, help=h("max_cycles"))
+    parser.add_argument("--small", action="store_true", help=h("small"))
+    parser.add_argument("--quick", action="store_true", help=h("quick"))
+    parser.add_argument(
+        "--video", nargs=4, metavar=("WORLD", "PLANNER", "ROBOTS", "SEED"), help=h("video")
+    )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="hide the progress bar (shown on terminals)"
+    )
+    return parser
+
+
+def parse_settings(argv: Sequence[str] | None = None) -> Settings:
+    """Parse the command line into :class:`Settings` (exits with a usage error if bad)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    video = None
+    if args.video is not None:
+        world, planner, robots, seed = args.video
+        try:
+            video = (world, planner, int(robots), int(seed))
+        except ValueError:
+            parser.error(f"--video ROBOTS and SEED must be integers, got {robots!r} {seed!r}")
+    seeds = args.seeds or (QUICK_SEEDS if args.quick else TEST_SEEDS)
+    try:
+        parse_seeds(seeds)
+    except ValueError as err:
+        parser.error(f"--seeds: {err}")
+    return Settings(
+        worlds=tuple(args.worlds),
+        planners=tuple(args.planners),
+        robots=tuple(args.robots),
+        seeds=seeds,
+        workers=args.workers,
+        out=args.out,
+        max_cycles=args.max_cycles,
+        small=args.small,
+        quick=args.quick,
+        video=video,
+        progress=not args.no_progress,
+    )
+
+
+def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None = None) -> Path:
+    """Record the episode named by ``settings.video`` to ``OUT/videos/``."""
+    if settings.video is None:
+        raise ValueError("settings.video is not set")
+    world, planner, robots, seed = settings.video
+    planners = registered_planners() if planners is None else planners
+    single = dataclasses.replace(
+        settings, worlds=(world,), planners=(planner,), robots=(robots,), seeds=str(seed)
+    )
+    (spec,) = episode_specs(single, planners)
+    path = settings.out_dir / "videos" / f"{world}_{planner}_{robots}robots_{seed}.mp4"
+    summary = record_video(spec, path)
+    log.info("wrote %s (%d frames)", path, summary["frames"])
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; returns the exit code."""
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    settings = parse_settings(argv)
+    command = "python -m benchmarks.run" + "".join(
+        f" {a}" for a in (sys.argv[1:] if argv is None else argv)
+    )
+    try:
+        if settings.video is not None:
+            run_video(settings)
+        else:
+            out = run_benchmark(settings, command=command)
+            sys.stdout.write((out / "LEADERBOARD.md").read_text(encoding="utf-8"))
+    except (ValueError, RuntimeError) as err:
+        build_parser().exit(2, f"mrlsp-bench: error: {err}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,70 @@
+"""Run a planner on one world, save the episode as a video, and print its cost.
+
+Run::
+
+    python examples/run_planner.py --planner optimistic --world office --robots 2 \
+        --out optimistic_office.mp4
+
+The world is small by default (a few seconds); ``--full`` plays the full-size reference
+world. Planners come from the registry (``agents.PLANNERS``); the true world goes only
+to planners that declare ``uses_true_world`` (the known-map oracle).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from agents import PLANNERS, TaskInfo, make_agent
+from mrlsp_env import maze_v0, office_v0
+from mrlsp_env.maps import small_config
+from mrlsp_env.video import record_episode
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--planner", choices=sorted(PLANNERS), default="optimistic")
+    parser.add_argument("--world", choices=["office", "maze"], default="office")
+    parser.add_argument("--robots", type=int, default=2, help="team size (1 to 8)")
+    parser.add_argument("--seed", type=int, default=1000, help="a training-map seed")
+    parser.add_argument("--full", action="store_true", help="full-size world")
+    parser.add_argument("--camera", action="store_true", help="render the panoramas too")
+    parser.add_argument("--fps", type=float, default=10)
+    parser.add_argument("--out", type=Path, default=Path("planner.mp4"))
+    args = parser.parse_args()
+
+    module = office_v0 if args.world == "office" else maze_v0
+    settings = {} if args.full else {"world_config": small_config(args.world)}
+    if not args.full and args.world == "maze":
+        settings["goal_radius_steps"] = 1.0  # the tiny maze's goal is a few cells away
+    env = module.parallel_env(
+        render_mode="rgb_array",
+        num_robots=args.robots,
+        camera=args.camera,
+        camera_height_px=32,
+        camera_width_px=128,
+        **settings,
+    )
+    agent = make_agent(args.planner)
+    task = TaskInfo.from_env(env)
+
+    def policy(observations, env):
+        if env.sim_state.steps == 0:  # a new episode: reset the planner on it
+            world = env.world if agent.uses_true_world else None
+            agent.reset(task, world=world, seed=args.seed)
+        return agent.act(observations)
+
+    summary = record_episode(env, args.out, policy=policy, seed=args.seed, fps=args.fps)
+    env.close()
+    info = next(iter(summary["infos"].values()), {})
+    cost = info.get("cost_m")
+    outcome = f"cost {cost:.1f} m" if cost is not None else "failed (no cost)"
+    print(
+        f"{args.planner} on {args.world} seed {args.seed}, {args.robots} robots: {outcome}, "
+        f"{summary['steps']} steps, team distance {info.get('team_distance_m', 0.0):.1f} m"
+    )
+    print(f"video: {summary['path']} ({summary['frames']} frames)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,299 @@
+"""Subgoals: the frontiers of a partially known map and the distances the planners need.
+
+DESIGN.md section 5, after the Learning over Subgoals Planner (Stein et al., CoRL 2018)
+and MR-LSP (Khanal and Stein, ICRA 2023). Thin, validated wrappers over the Rust core
+(``mrlsp_env._core``).
+
+A known map is ``int8[rows, cols]`` indexed ``[row, col]``: -1 unknown, 0 free,
+1 occupied. A *frontier cell* is an unknown cell with a free 8-neighbour; a *frontier*
+is an 8-connected component of frontier cells. Frontiers are listed in the raster order
+of their first cell, so the same map always gives the same list.
+
+Distances are path lengths in cells on the 8-connected grid (a side step costs 1, a
+diagonal step ``sqrt(2)``; multiply by the world's ``resolution_m`` for metres), ``inf``
+where no path exists. A path may leave its start cell whatever that cell holds; every
+later cell must be traversable, where what is traversable depends on the distance (see
+:func:`subgoal_distances`).
+
+Example:
+    >>> import numpy as np
+    >>> from mrlsp_env import subgoals
+    >>> known = np.full((3, 7), -1, dtype=np.int8)
+    >>> known[1] = [1, 0, 0, 0, 0, 0, 1]  # a corridor, unknown above and below
+    >>> frontiers = subgoals.extract_frontiers(known)
+    >>> [f.point for f in frontiers]
+    [(0, 3), (2, 3)]
+    >>> d = subgoals.subgoal_distances(known, [(1, 3)], frontiers, (1, 5))
+    >>> d.robot_to_frontier.tolist(), d.robot_to_goal.tolist()
+    ([[1.0, 1.0]], [2.0])
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from mrlsp_env import _core
+
+__all__ = [
+    "Frontier",
+    "FrontierTracker",
+    "SubgoalDistances",
+    "extract_frontiers",
+    "frontier_mask",
+    "subgoal_distances",
+]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Frontier:
+    """One frontier (subgoal): a connected set of unknown cells that border free space.
+
+    Frontiers compare by identity (they hold an array); compare ``id`` or ``cells``.
+
+    Attributes:
+        id: Integer identity: its index in :func:`extract_frontiers`, or the stable id
+            given by a :class:`FrontierTracker`.
+        cells: ``int64[k, 2]`` read-only ``(row, col)`` cells in raster order, ``k >= 1``.
+        centroid: Mean ``(row, col)`` of the cells [cells].
+        point: The ``(row, col)`` cell nearest the centroid (Euclidean; ties go to the
+            first in raster order): where distances to the frontier are measured.
+    """
+
+    id: int
+    cells: np.ndarray
+    centroid: tuple[float, float]
+    point: tuple[int, int]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SubgoalDistances:
+    """Distances [cells] between ``n`` robots, ``m`` frontiers and the goal; ``inf`` if unreachable.
+
+    Attributes:
+        robot_to_frontier: ``float64[n, m]``, robot -> frontier point through known
+            free cells and frontier cells.
+        frontier_to_goal: ``float64[m]``, goal -> frontier point through unknown cells
+            only.
+        frontier_to_frontier: ``float64[m, m]``, symmetric with a zero diagonal, between
+            frontier points through known free cells and frontier cells; ``None``
+            unless asked for.
+        robot_to_goal: ``float64[n]``, robot -> goal through every cell not known
+            occupied (the optimistic distance).
+    """
+
+    robot_to_frontier: np.ndarray
+    frontier_to_goal: np.ndarray
+    frontier_to_frontier: np.ndarray | None
+    robot_to_goal: np.ndarray
+
+
+def _known_map(known: Any) -> np.ndarray:
+    """Return ``known`` as a C-contiguous ``int8[rows, cols]`` array (values checked in Rust)."""
+    array = np.asarray(known)
+    if array.dtype != np.int8:
+        raise TypeError(
+            f"known must be an int8 array (-1 unknown, 0 free, 1 occupied), got dtype "
+            f"{array.dtype}; convert with `known.astype(np.int8)`"
+        )
+    if array.ndim != 2:
+        raise ValueError(f"known must be 2-D [rows, cols], got shape {array.shape}")
+    return np.ascontiguousarray(array)
+
+
+def _cell_array(name: str, cells: Any) -> np.ndarray:
+    """Return ``cells`` as a C-contiguous ``int64[k, 2]`` array of ``(row, col)``."""
+    array = np.asarray(cells)
+    if array.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if array.ndim == 1 and array.shape[0] == 2:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise ValueError(f"{name} must be a list of (row, col) cells, got shape {array.shape}")
+    if array.dtype.kind not in "iu":
+        raise TypeError(f"{name} must hold integer (row, col) cells, got dtype {array.dtype}")
+    return np.ascontiguousarray(array, dtype=np.int64)
+
+
+def _one_cell(name: str, cell: Any) -> tuple[int, int]:
+    """Return ``cell`` as one integer ``(row, col)``."""
+    if not isinstance(cell, Sequence | np.ndarray) or len(cell) != 2:
+        raise ValueError(f"{name} must be one (row, col) cell, got {cell!r}")
+    row, col = cell
+    for value in (row, col):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise TypeError(f"{name} must hold integers (row, col), got {cell!r}")
+    return int(row), int(col)
+
+
+def frontier_mask(known: np.ndarray) -> np.ndarray:
+    """Return where the frontier cells are: unknown cells with a free 8-neighbour.
+
+    Args:
+        known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+
+    Returns:
+        ``bool[rows, cols]``, True on frontier cells.
+
+    Raises:
+        TypeError: ``known`` is not ``int8``.
+        ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
+    """
+    return _core.frontier_mask(_known_map(known)).view(np.bool_)
+
+
+def extract_frontiers(known: np.ndarray) -> list[Frontier]:
+    """Return the frontiers of ``known`` in the raster order of their first cell.
+
+    Args:
+        known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+
+    Returns:
+        The frontiers, with ``id`` equal to their index in the list.
+
+    Raises:
+        TypeError: ``known`` is not ``int8``.
+        ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
+    """
+    cells, offsets, centroids, points = _core.extract_frontiers(_known_map(known))
+    cells.setflags(write=False)
+    return [
+        Frontier(
+            id=k,
+            cells=cells[offsets[k] : offsets[k + 1]],
+            centroid=(float(centroids[k, 0]), float(centroids[k, 1])),
+            point=(int(points[k, 0]), int(points[k, 1])),
+        )
+        for k in range(len(points))
+    ]
+
+
+class FrontierTracker:
+    """Frontiers with stable ids across map updates.
+
+    A frontier keeps its ``id`` while its cell set is the same as in the previous
+    update; a new or changed cell set gets the next id of a counter that starts at 0.
+    Ids depend only on the sequence of maps (new ones are given in list order).
+
+    Example:
+        >>> import numpy as np
+        >>> known = np.full((3, 9), -1, dtype=np.int8)
+        >>> known[1] = [1, 0, 0, 0, 0, 0, 0, 0, 1]
+        >>> tracker = FrontierTracker()
+        >>> [f.id for f in tracker.update(known)]
+        [0, 1]
+        >>> known[0, 8] = 0  # the top frontier changes, the bottom one does not
+        >>> [f.id for f in tracker.update(known)]
+        [2, 1]
+    """
+
+    def __init__(self) -> None:
+        """Start with no frontiers and the id counter at 0."""
+        self._ids: dict[bytes, int] = {}
+        self._next_id = 0
+
+    @property
+    def next_id(self) -> int:
+        """The id the next new frontier will get."""
+        return self._next_id
+
+    def update(self, known: np.ndarray) -> list[Frontier]:
+        """Return the frontiers of ``known``, in raster order, with stable ids.
+
+        Args:
+            known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+
+        Returns:
+            The frontiers; ``id`` is kept from the previous update for each unchanged
+            cell set and is new otherwise.
+
+        Raises:
+            TypeError: ``known`` is not ``int8``.
+            ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
+        """
+        frontiers = extract_frontiers(known)
+        ids: dict[bytes, int] = {}
+        tracked = []
+        for frontier in frontiers:
+            # Cells are int64 in raster order, so their bytes identify the set exactly.
+            key = frontier.cells.tobytes()
+            frontier_id = self._ids.get(key)
+            if frontier_id is None:
+                frontier_id = self._next_id
+                self._next_id += 1
+            ids[key] = frontier_id
+            tracked.append(dataclasses.replace(frontier, id=frontier_id))
+        self._ids = ids
+        return tracked
+
+
+def subgoal_distances(
+    known: np.ndarray,
+    robot_cells: Iterable[Sequence[int]] | np.ndarray,
+    frontiers: Sequence[Frontier],
+    goal_cell: Sequence[int],
+    *,
+    between_frontiers: bool = False,
+) -> SubgoalDistances:
+    """Return every distance [cells] between robots, frontiers and the goal, in one call.
+
+    Paths are 8-connected (side step 1, diagonal step ``sqrt(2)``) and may leave their
+    start cell whatever it holds; all later cells must be traversable:
+
+    - ``robot_to_frontier[i, j]``: robot ``i`` -> the point of frontier ``j`` through
+      known free cells and the cells of the given frontiers (of any of them);
+    - ``frontier_to_goal[j]``: the goal -> the point of frontier ``j`` through unknown
+      cells only (known free cells are blocked; the goal may itself be known);
+    - ``frontier_to_frontier[j, k]``: between frontier points through known free cells
+      and frontier cells, as for the robots;
+    - ``robot_to_goal[i]``: robot ``i`` -> the goal through every cell that is not known
+      occupied (unknown space assumed free).
+
+    The work (``n + 2`` distance fields, plus ``m - 1`` for ``frontier_to_frontier``)
+    runs in Rust without the GIL, on two threads for large maps.
+
+    Args:
+        known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+        robot_cells: ``n`` integer ``(row, col)`` robot cells.
+        frontiers: ``m`` frontiers of ``known``, e.g. from :func:`extract_frontiers` or
+            :meth:`FrontierTracker.update`; their order is the order of the results.
+        goal_cell: Integer ``(row, col)`` of the goal.
+        between_frontiers: Also compute ``frontier_to_frontier`` (``m - 1`` more
+            fields; only the learned planners need it).
+
+    Returns:
+        The distances; ``frontier_to_frontier`` is None unless ``between_frontiers``.
+
+    Raises:
+        TypeError: wrong dtypes, or ``frontiers`` holds something other than
+            :class:`Frontier`.
+        ValueError: wrong shapes, or ``known`` holds a value other than -1, 0 or 1.
+        IndexError: a robot, frontier or goal cell lies outside the grid.
+    """
+    grid = _known_map(known)
+    robots = _cell_array("robot_cells", robot_cells)
+    goal = _one_cell("goal_cell", goal_cell)
+    frontiers = list(frontiers)
+    for k, frontier in enumerate(frontiers):
+        if not isinstance(frontier, Frontier):
+            raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
+    points = _cell_array("frontiers (points)", [f.point for f in frontiers])
+    cells = _cell_array(
+        "frontiers (cells)",
+        np.concatenate([_cell_array("frontiers (cells)", f.cells) for f in frontiers])
+        if frontiers
+        else np.zeros((0, 2), dtype=np.int64),
+    )
+    robot_to_frontier, frontier_to_goal, frontier_to_frontier, robot_to_goal = (
+        _core.subgoal_distances(grid, robots, points, cells, goal, bool(between_frontiers))
+    )
+    return SubgoalDistances(
+        robot_to_frontier=robot_to_frontier,
+        frontier_to_goal=frontier_to_goal,
+        frontier_to_frontier=frontier_to_frontier,
+        robot_to_goal=robot_to_goal,
+    )

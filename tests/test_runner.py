@@ -1,0 +1,375 @@
+"""The leaderboard runner (benchmarks.run) and its tables (benchmarks.leaderboard)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks import leaderboard
+from benchmarks import run as bench
+from mrlsp_env import grid
+from mrlsp_env.maps.world import FREE
+
+ROOT = Path(__file__).resolve().parents[1]
+HAS_REGISTRY = importlib.util.find_spec("agents.registry") is not None
+OUTPUTS = ("LEADERBOARD.md", "leaderboard.csv", "paired.csv", "run_info.json", "TIMING.md")
+
+
+class GreedyAgent:
+    """Oracle for tests: each robot takes the legal move that most shortens its true path."""
+
+    name = "greedy"
+    uses_true_world = True
+
+    def reset(self, task, world=None, seed=None):
+        assert world is not None
+        self.task = task
+        self.dist = grid.distance_field(world.occupancy == FREE, [world.goal_cell])
+
+    def act(self, observations):
+        n, step, res = self.task.num_headings, self.task.step_cells, self.task.resolution_m
+        actions = {}
+        for agent, obs in observations.items():
+            x, y, _ = obs["pose"]
+            best, choice = math.inf, n
+            for a in np.flatnonzero(obs["action_mask"][:n]):
+                bearing = 2 * math.pi * a / n
+                row = round(y / res + step * math.sin(bearing))
+                col = round(x / res + step * math.cos(bearing))
+                if self.dist[row, col] < best:
+                    best, choice = self.dist[row, col], int(a)
+            actions[agent] = choice
+        return actions
+
+
+class StayAgent:
+    """Never moves, so every episode times out; sees observations only."""
+
+    name = "stay"
+    uses_true_world = False
+
+    def reset(self, task, world=None, seed=None):
+        assert world is None
+        self.stay = task.stay_action
+
+    def act(self, observations):
+        return dict.fromkeys(observations, self.stay)
+
+
+class FlakyAgent(GreedyAgent):
+    """Greedy, but raises on seed 2001."""
+
+    name = "flaky"
+
+    def reset(self, task, world=None, seed=None):
+        super().reset(task, world, seed)
+        self.seed = seed
+
+    def act(self, observations):
+        if self.seed == 2001:
+            raise RuntimeError("flaky planner gave up")
+        return super().act(observations)
+
+
+class SlowGreedyAgent(GreedyAgent):
+    """Greedy, slowly: a run of it lasts long enough to be killed part way."""
+
+    def act(self, observations):
+        time.sleep(0.03)
+        return super().act(observations)
+
+
+PLANNERS = {"greedy": GreedyAgent, "stay": StayAgent, "flaky": FlakyAgent}
+SLOW_PLANNERS = {**PLANNERS, "greedy": SlowGreedyAgent}
+KILLED_RUN = """
+import sys
+from benchmarks import run as bench
+from tests.test_runner import SLOW_PLANNERS, settings
+bench.run_benchmark(settings(sys.argv[1]), planners=SLOW_PLANNERS)
+"""
+
+
+def settings(out, **kwargs):
+    base = dict(
+        worlds=("office", "maze"),
+        planners=("greedy", "stay"),
+        robots=(1, 2),
+        seeds="2000-2002",
+        workers=0,
+        out=out,
+        small=True,
+        max_cycles=40,
+        progress=False,
+    )
+    return bench.Settings(**{**base, **kwargs})
+
+
+def records(out):
+    lines = (out / "results.jsonl").read_text().splitlines()
+    return [json.loads(line) for line in lines]
+
+
+def untimed(rs):
+    return sorted(
+        ({k: v for k, v in r.items() if k not in bench.TIMING_FIELDS} for r in rs),
+        key=bench.record_key,
+    )
+
+
+def test_tiny_run_writes_every_file(tmp_path):
+    out = bench.run_benchmark(settings(tmp_path), planners=PLANNERS)
+    for name in (*OUTPUTS, "config.json", "results.jsonl"):
+        assert (out / name).is_file(), name
+    assert sorted(p.name for p in out.glob("scatter_*.png")) == [
+        "scatter_maze_greedy_vs_stay.png",
+        "scatter_office_greedy_vs_stay.png",
+    ]
+    rs = records(out)
+    assert len(rs) == 2 * 2 * 2 * 3
+    assert len({bench.record_key(r) for r in rs}) == len(rs)
+    for r in rs:
+        assert r["error"] is None
+        assert len(r["distances_m"]) == r["robots"]
+        assert r["decision_ms_mean"] >= 0 and r["wall_s"] > 0
+        if r["planner"] == "greedy":
+            assert r["success"] and r["cost_m"] > 0
+        else:
+            assert not r["success"] and r["cost_m"] is None and r["steps"] == 40
+    text = (out / "LEADERBOARD.md").read_text()
+    assert "## office" in text and "## maze" in text and "3/3 (100%)" in text
+    csv = (out / "leaderboard.csv").read_text().splitlines()
+    assert len(csv) == 1 + 2 * 2 * 2
+    assert json.loads((out / "config.json").read_text())["small_worlds"] is True
+
+
+def test_pool_and_resume_after_a_killed_run(tmp_path):
+    full, resumed = tmp_path / "full", tmp_path / "resumed"
+    bench.run_benchmark(settings(full, workers=2), planners=PLANNERS)
+    # A run killed part way: a subset done and the last line cut short.
+    bench.run_benchmark(settings(resumed, seeds="2000-2001"), planners=PLANNERS)
+    lines = (resumed / "results.jsonl").read_text().splitlines(keepends=True)
+    (resumed / "results.jsonl").write_text("".join(lines[:-1]) + lines[-1][:25])
+    bench.run_benchmark(settings(resumed, workers=2), planners=PLANNERS)
+    rs = records(resumed)
+    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert untimed(rs) == untimed(records(full))
+    assert (resumed / "LEADERBOARD.md").read_bytes() == (full / "LEADERBOARD.md").read_bytes()
+    for name in ("leaderboard.csv", "paired.csv", "scatter_office_greedy_vs_stay.png"):
+        assert (resumed / name).read_bytes() == (full / name).read_bytes()
+    # Everything is done: a third start runs nothing and changes no result.
+    before = (resumed / "results.jsonl").read_text()
+    bench.run_benchmark(settings(resumed), planners=PLANNERS)
+    assert (resumed / "results.jsonl").read_text() == before
+
+
+def test_resume_after_sigkill(tmp_path):
+    killed, full = tmp_path / "killed", tmp_path / "full"
+    bench.run_benchmark(settings(full), planners=PLANNERS)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", KILLED_RUN, str(killed)],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    try:
+        deadline = time.monotonic() + 60
+        results = killed / "results.jsonl"
+        while not (results.exists() and results.read_text().count("\n") >= 3):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert 3 <= len(records(killed)) < 24
+    bench.run_benchmark(settings(killed), planners=PLANNERS)
+    rs = records(killed)
+    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert untimed(rs) == untimed(records(full))
+
+
+def test_truncated_last_line_is_repaired_and_bad_middle_line_raises(tmp_path):
+    path = tmp_path / "results.jsonl"
+    good = {"world": "maze", "planner": "p", "robots": 1, "seed": 1}
+    path.write_text(json.dumps(good) + "\n" + '{"world": "ma')
+    assert bench.load_results(path) == [good]
+    assert path.read_text() == json.dumps(good) + "\n"
+    path.write_text('{"oops\n' + json.dumps(good) + "\n")
+    with pytest.raises(ValueError, match=r"results.jsonl:1 is not valid JSON"):
+        bench.load_results(path)
+
+
+def test_mismatched_config_raises_and_leaves_files(tmp_path):
+    bench.run_benchmark(settings(tmp_path, worlds=("maze",), robots=(1,)), planners=PLANNERS)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(ValueError, match="use another --out"):
+        bench.run_benchmark(
+            settings(tmp_path, worlds=("maze",), robots=(1,), max_cycles=41), planners=PLANNERS
+        )
+    with pytest.raises(ValueError, match="use another --out"):
+        bench.run_benchmark(
+            settings(tmp_path, worlds=("maze",), robots=(1,), small=False), planners=PLANNERS
+        )
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_results_without_config_raise(tmp_path):
+    (tmp_path / "results.jsonl").write_text("")
+    with pytest.raises(ValueError, match="use another --out"):
+        bench.run_benchmark(settings(tmp_path), planners=PLANNERS)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"planners": ("greedy", "astar")}, r"unknown planners \['astar'\]; allowed: \['flaky'"),
+        ({"worlds": ("office", "cave")}, r"unknown worlds \['cave'\]; allowed: \['maze', 'office'"),
+        ({"seeds": "2005-2000"}, "must be non-negative and ascending"),
+        ({"seeds": "20x0"}, "not an integer or a range"),
+        ({"robots": (0,)}, "robots must be integers from 1 to 8"),
+        ({"workers": -1}, "workers must be >= 0"),
+    ],
+)
+def test_bad_settings_raise_clearly(tmp_path, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        bench.run_benchmark(settings(tmp_path / "out", **kwargs), planners=PLANNERS)
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_errors_are_usage_errors(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        bench.main(["--seeds", "2000-19", "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    assert "--seeds: seeds: range '2000-19' must be non-negative" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        bench.main(["--video", "maze", "greedy", "two", "2000"])
+    assert "must be integers" in capsys.readouterr().err
+
+
+def test_cli_settings():
+    s = bench.parse_settings(["--quick", "--robots", "2", "--no-progress", "--max-cycles", "9"])
+    assert s.small_worlds and s.seeds == bench.QUICK_SEEDS and s.robots == (2,)
+    assert not s.progress and s.max_cycles == 9
+    assert s.out_dir == bench.DEFAULT_SMALL_OUT
+    assert bench.parse_settings([]).out_dir == bench.DEFAULT_OUT
+    assert bench.parse_settings([]).seeds == bench.TEST_SEEDS
+    assert "Team sizes." in bench.build_parser().format_help()
+
+
+def test_failing_planner_is_recorded_and_the_run_goes_on(tmp_path):
+    out = bench.run_benchmark(
+        settings(tmp_path, planners=("flaky", "greedy"), worlds=("maze",)), planners=PLANNERS
+    )
+    rs = {bench.record_key(r): r for r in records(out)}
+    assert len(rs) == 2 * 2 * 3
+    failed = [r for r in rs.values() if r["error"] is not None]
+    assert sorted((r["planner"], r["seed"]) for r in failed) == [("flaky", 2001)] * 2
+    for r in failed:
+        assert r["error"]["type"] == "RuntimeError"
+        assert r["error"]["message"] == "flaky planner gave up"
+        assert "in act" in r["error"]["traceback"]
+        assert not r["success"]
+    assert rs[("maze", "flaky", 1, 2000)]["success"]
+    assert "2/3 (67%), 1 errors" in (out / "LEADERBOARD.md").read_text()
+
+
+def test_leaderboard_statistics():
+    rs = []
+    for seed, (a, b, known) in enumerate([(10.0, 12.0, 8.0), (14.0, 15.0, 10.0), (9.0, 13.0, 9.0)]):
+        for planner, cost in (("a", a), ("b", b), ("known_map", known)):
+            rs.append(
+                dict(
+                    world="office",
+                    planner=planner,
+                    robots=2,
+                    seed=seed,
+                    success=True,
+                    cost_m=cost,
+                    error=None,
+                )
+            )
+    rs.append(
+        dict(world="office", planner="a", robots=2, seed=9, success=False, cost_m=None, error=None)
+    )
+    cells = leaderboard.cell_stats(rs)
+    a = cells[("office", "a", 2)]
+    assert (a.episodes, a.successes) == (4, 3)
+    assert a.mean_cost_m == pytest.approx(11.0)
+    assert a.se_cost_m == pytest.approx(np.std([10, 14, 9], ddof=1) / math.sqrt(3))
+    assert a.ratio_to_known == pytest.approx(33 / 27)
+    diff = next(d for d in leaderboard.paired_diffs(rs) if (d.a, d.b) == ("a", "b"))
+    assert diff.seeds == 3 and diff.mean_diff_m == pytest.approx(-7 / 3)
+    from scipy import stats
+
+    lo, hi = stats.t.interval(0.95, 2, loc=-7 / 3, scale=stats.sem([-2, -1, -4]))
+    assert (diff.ci_low_m, diff.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
+    assert leaderboard.paper_ratio("office", "mrlsp", 2) == pytest.approx(145.28 / 129.48)
+
+
+def test_register_planner_and_real_planners_on_small_worlds(tmp_path):
+    if not HAS_REGISTRY:
+        pytest.skip("agents.registry is not written yet")
+    from agents import registry
+
+    registry.register_planner("test_greedy", GreedyAgent)
+    try:
+        names = ("test_greedy", *sorted(n for n in registry.PLANNERS if n != "test_greedy"))
+        out = bench.run_benchmark(
+            settings(tmp_path, planners=names, max_cycles=200, seeds="2000-2001")
+        )
+    finally:
+        registry.PLANNERS.pop("test_greedy", None)
+    rs = records(out)
+    assert len(rs) == 2 * len(names) * 2 * 2
+    errors = [(r["planner"], r["error"]["message"]) for r in rs if r["error"]]
+    assert not errors, errors
+
+
+def test_video(tmp_path):
+    s = settings(tmp_path, video=("maze", "greedy", 2, 2000))
+    path = bench.run_video(s, planners=PLANNERS)
+    assert path == tmp_path / "videos" / "maze_greedy_2robots_2000.mp4"
+    assert path.stat().st_size > 0
+
+
+def test_leaderboard_cli_rebuilds_identical_tables(tmp_path):
+    out = bench.run_benchmark(settings(tmp_path, worlds=("maze",)), planners=PLANNERS)
+    before = (out / "LEADERBOARD.md").read_bytes()
+    (out / "LEADERBOARD.md").unlink()
+    subprocess.run(
+        [sys.executable, "-m", "benchmarks.leaderboard", str(out)],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=60,
+    )
+    assert (out / "LEADERBOARD.md").read_bytes() == before
+
+
+def test_small_leaderboard_example(tmp_path):
+    if not HAS_REGISTRY:
+        pytest.skip("agents.registry is not written yet")
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "small_leaderboard.py"),
+            "--out",
+            str(tmp_path),
+            "--seeds",
+            "2000-2001",
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "# Leaderboard" in result.stdout
