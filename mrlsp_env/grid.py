@@ -23,6 +23,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from mrlsp_env import _core
+from mrlsp_env._checks import cell_array
 
 __all__ = ["connected_components", "distance_field", "inflate", "shortest_path"]
 
@@ -38,20 +39,6 @@ def _as_mask(name: str, array: np.ndarray) -> np.ndarray:
     if array.ndim != 2:
         raise ValueError(f"{name} must be 2-D [rows, cols], got shape {array.shape}")
     return np.ascontiguousarray(array).view(np.uint8)
-
-
-def _as_cells(name: str, cells: Iterable[Sequence[int]] | np.ndarray) -> np.ndarray:
-    """Return ``cells`` as a C-contiguous ``int64[k, 2]`` array of ``(row, col)``."""
-    array = np.asarray(cells)
-    if array.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if array.ndim == 1 and array.shape[0] == 2:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != 2:
-        raise ValueError(f"{name} must be a list of (row, col) pairs, got shape {array.shape}")
-    if not np.issubdtype(array.dtype, np.integer):
-        raise TypeError(f"{name} must hold integer (row, col) cells, got dtype {array.dtype}")
-    return np.ascontiguousarray(array, dtype=np.int64)
 
 
 def distance_field(
@@ -74,7 +61,7 @@ def distance_field(
         IndexError: a source lies outside the grid.
     """
     mask = _as_mask("traversable", traversable)
-    cells = _as_cells("sources", sources)
+    cells = cell_array("sources", sources)
     return _core.distance_field(mask, cells)
 
 
@@ -98,7 +85,7 @@ def shortest_path(distances: np.ndarray, target: Sequence[int]) -> np.ndarray:
         raise TypeError(f"distances must be float64 (from distance_field), got dtype {dist.dtype}")
     if dist.ndim != 2:
         raise ValueError(f"distances must be 2-D [rows, cols], got shape {dist.shape}")
-    cell = _as_cells("target", [target])
+    cell = cell_array("target", [target])
     return _core.shortest_path(np.ascontiguousarray(dist), int(cell[0, 0]), int(cell[0, 1]))
 
 

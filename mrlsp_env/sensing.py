@@ -39,6 +39,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mrlsp_env import _core
+from mrlsp_env._checks import cell_array, int8_grid
 from mrlsp_env.maps.world import OCCUPIED_CLASSES, Semantic
 from mrlsp_env.render import SEMANTIC_RGB
 
@@ -108,31 +109,6 @@ def depth_shade(distance_m: float | np.ndarray) -> float | np.ndarray:
 
 # ---------------------------------------------------------------------------------
 # Argument checks shared by the wrappers.
-
-
-def _int8_grid(name: str, grid: np.ndarray) -> np.ndarray:
-    array = np.asarray(grid)
-    if array.dtype != np.int8:
-        raise TypeError(
-            f"{name} must be an int8 array (-1 unknown, 0 free, 1 occupied), got dtype "
-            f"{array.dtype}; convert with `{name}.astype(np.int8)`"
-        )
-    if array.ndim != 2:
-        raise ValueError(f"{name} must be 2-D [rows, cols], got shape {array.shape}")
-    return np.ascontiguousarray(array)
-
-
-def _cells(name: str, cells: Any) -> np.ndarray:
-    array = np.asarray(cells)
-    if array.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if array.ndim == 1 and array.shape[0] == 2:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != 2:
-        raise ValueError(f"{name} must be a list of (row, col) cells, got shape {array.shape}")
-    if array.dtype.kind not in "iu":
-        raise TypeError(f"{name} must hold integer (row, col) cells, got dtype {array.dtype}")
-    return np.ascontiguousarray(array, dtype=np.int64)
 
 
 def _positions(name: str, positions: Any) -> np.ndarray:
@@ -234,9 +210,9 @@ class Laser:
             ValueError: wrong shapes, or values outside the allowed ones.
             IndexError: a cell lies outside the grid.
         """
-        occupancy = _int8_grid("occupancy", occupancy)
-        known = _int8_grid("known", known)
-        return self._core.scan(occupancy, known, _cells("cells", cells))
+        occupancy = int8_grid("occupancy", occupancy)
+        known = int8_grid("known", known)
+        return self._core.scan(occupancy, known, cell_array("cells", cells))
 
     def observe(self, occupancy: np.ndarray, cell: Sequence[int]) -> np.ndarray:
         """Return what a robot in ``cell`` observes, on an otherwise unknown map.
@@ -248,9 +224,9 @@ class Laser:
         Returns:
             ``int8[rows, cols]``: -1 unobserved, 0 observed free, 1 observed occupied.
         """
-        occupancy = _int8_grid("occupancy", occupancy)
+        occupancy = int8_grid("occupancy", occupancy)
         unknown = np.full(occupancy.shape, -1, dtype=np.int8)
-        return self._core.scan(occupancy, unknown, _cells("cell", [cell]))
+        return self._core.scan(occupancy, unknown, cell_array("cell", [cell]))
 
     def beam_offsets(self, k: int) -> np.ndarray:
         """Return ``int64[m, 2]`` cell offsets of beam ``k``, from the sensor's own cell."""
@@ -524,7 +500,7 @@ def move(
         ValueError: an action is out of range, shapes disagree, NaN positions.
         IndexError: a position lies outside the grid.
     """
-    grid = _int8_grid("occupancy", occupancy)
+    grid = int8_grid("occupancy", occupancy)
     where = _positions("positions", positions)
     acts = np.asarray(actions)
     if acts.ndim == 0:
@@ -559,7 +535,7 @@ def action_masks(
         blocked; the last column ("stay") is always 1.
     """
     return _core.action_masks(
-        _int8_grid("known", known),
+        int8_grid("known", known),
         _positions("positions", positions),
         _real("step_cells", step_cells),
         _integer("num_headings", num_headings, 1),
@@ -578,7 +554,7 @@ def segment_clear(grid: np.ndarray, start: Sequence[float], end: Sequence[float]
         end: ``(row, col)`` [cells].
     """
     return _core.segment_clear(
-        _int8_grid("grid", grid), *_point("start", start), *_point("end", end)
+        int8_grid("grid", grid), *_point("start", start), *_point("end", end)
     )
 
 

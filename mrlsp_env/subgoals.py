@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from mrlsp_env import _core
+from mrlsp_env._checks import cell_array, int8_grid
 
 __all__ = [
     "Frontier",
@@ -92,33 +93,6 @@ class SubgoalDistances:
     robot_to_goal: np.ndarray
 
 
-def _known_map(known: Any) -> np.ndarray:
-    """Return ``known`` as a C-contiguous ``int8[rows, cols]`` array (values checked in Rust)."""
-    array = np.asarray(known)
-    if array.dtype != np.int8:
-        raise TypeError(
-            f"known must be an int8 array (-1 unknown, 0 free, 1 occupied), got dtype "
-            f"{array.dtype}; convert with `known.astype(np.int8)`"
-        )
-    if array.ndim != 2:
-        raise ValueError(f"known must be 2-D [rows, cols], got shape {array.shape}")
-    return np.ascontiguousarray(array)
-
-
-def _cell_array(name: str, cells: Any) -> np.ndarray:
-    """Return ``cells`` as a C-contiguous ``int64[k, 2]`` array of ``(row, col)``."""
-    array = np.asarray(cells)
-    if array.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if array.ndim == 1 and array.shape[0] == 2:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != 2:
-        raise ValueError(f"{name} must be a list of (row, col) cells, got shape {array.shape}")
-    if array.dtype.kind not in "iu":
-        raise TypeError(f"{name} must hold integer (row, col) cells, got dtype {array.dtype}")
-    return np.ascontiguousarray(array, dtype=np.int64)
-
-
 def _one_cell(name: str, cell: Any) -> tuple[int, int]:
     """Return ``cell`` as one integer ``(row, col)``."""
     if not isinstance(cell, Sequence | np.ndarray) or len(cell) != 2:
@@ -143,7 +117,7 @@ def frontier_mask(known: np.ndarray) -> np.ndarray:
         TypeError: ``known`` is not ``int8``.
         ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
     """
-    return _core.frontier_mask(_known_map(known)).view(np.bool_)
+    return _core.frontier_mask(int8_grid("known", known)).view(np.bool_)
 
 
 def extract_frontiers(known: np.ndarray) -> list[Frontier]:
@@ -159,7 +133,7 @@ def extract_frontiers(known: np.ndarray) -> list[Frontier]:
         TypeError: ``known`` is not ``int8``.
         ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
     """
-    cells, offsets, centroids, points = _core.extract_frontiers(_known_map(known))
+    cells, offsets, centroids, points = _core.extract_frontiers(int8_grid("known", known))
     cells.setflags(write=False)
     return [
         Frontier(
@@ -274,17 +248,17 @@ def subgoal_distances(
         ValueError: wrong shapes, or ``known`` holds a value other than -1, 0 or 1.
         IndexError: a robot, frontier or goal cell lies outside the grid.
     """
-    grid = _known_map(known)
-    robots = _cell_array("robot_cells", robot_cells)
+    grid = int8_grid("known", known)
+    robots = cell_array("robot_cells", robot_cells)
     goal = _one_cell("goal_cell", goal_cell)
     frontiers = list(frontiers)
     for k, frontier in enumerate(frontiers):
         if not isinstance(frontier, Frontier):
             raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
-    points = _cell_array("frontiers (points)", [f.point for f in frontiers])
-    cells = _cell_array(
+    points = cell_array("frontiers (points)", [f.point for f in frontiers])
+    cells = cell_array(
         "frontiers (cells)",
-        np.concatenate([_cell_array("frontiers (cells)", f.cells) for f in frontiers])
+        np.concatenate([cell_array("frontiers (cells)", f.cells) for f in frontiers])
         if frontiers
         else np.zeros((0, 2), dtype=np.int64),
     )
