@@ -12,9 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.optimistic import FrontierPlanner
-from agents.protocol import TaskInfo
-from mrlsp_env.maps.world import World
+from agents.optimistic import FrontierAgent
 
 __all__ = ["NearestFrontierAgent", "claim_nearest"]
 
@@ -44,7 +42,12 @@ def claim_nearest(distances: np.ndarray) -> np.ndarray:
     return result
 
 
-class NearestFrontierAgent:
+def _nearest_assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
+    """Nearest unclaimed frontier per robot, in index order (``to_goal`` unused)."""
+    return claim_nearest(to_frontier)
+
+
+class NearestFrontierAgent(FrontierAgent):
     """Greedy nearest-frontier team planner.
 
     Args:
@@ -52,36 +55,7 @@ class NearestFrontierAgent:
     """
 
     name = "nearest_frontier"
-    uses_true_world = False
 
     def __init__(self, inflation_radius_cells: float = 1.0) -> None:
-        """Store the settings; :meth:`reset` prepares an episode."""
-        self.inflation_radius_cells = float(inflation_radius_cells)
-        self._planner: FrontierPlanner | None = None
-
-    @staticmethod
-    def assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
-        """Nearest unclaimed frontier per robot, in index order (``to_goal`` unused)."""
-        return claim_nearest(to_frontier)
-
-    def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
-        """Start an episode (the planner is deterministic; ``world`` must be None)."""
-        if world is not None:
-            raise ValueError(f"{type(self).__name__} sees only observations; pass world=None")
-        self._planner = FrontierPlanner(task, self.assign, self.inflation_radius_cells)
-
-    @property
-    def last_assignment(self) -> dict[str, int | None]:
-        """``{agent: frontier id}`` chosen by the last :meth:`act` (``None``: the goal)."""
-        return {} if self._planner is None else dict(self._planner.last_assignment)
-
-    @property
-    def last_candidates(self) -> tuple[int, ...]:
-        """Ids of the frontiers the last :meth:`act` assigned among (empty: goal seen)."""
-        return () if self._planner is None else self._planner.last_candidates
-
-    def act(self, observations: dict[str, dict]) -> dict[str, int]:
-        """Send each robot to its nearest unclaimed frontier, or to the goal once seen."""
-        if self._planner is None:
-            raise RuntimeError("call reset(task) before act()")
-        return self._planner.act(observations)
+        """Assign by :func:`claim_nearest`."""
+        super().__init__(_nearest_assign, inflation_radius_cells)

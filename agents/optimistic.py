@@ -143,29 +143,30 @@ class FrontierPlanner:
         return self.navigator.drive(view, targets)
 
 
-class OptimisticAgent:
-    """Optimistic multi-robot planner (linear sum assignment of frontiers).
+class FrontierAgent:
+    """A team planner that assigns robots to frontiers and drives them there.
+
+    The assignment rule is the one thing that differs between frontier planners; the
+    goal, unreachable-frontier and blocking rules are those of :class:`FrontierPlanner`.
 
     Attributes:
         last_assignment: ``{agent: frontier id}`` of the last :meth:`act` call; ``None``
             for a robot heading for the goal.
 
     Args:
+        assign: ``(to_frontier float64[n, m], to_goal float64[m]) -> int64[n]`` the
+            frontier column of each robot (-1: none).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
     """
 
-    name = "optimistic"
+    name = "frontier"
     uses_true_world = False
 
-    def __init__(self, inflation_radius_cells: float = 1.0) -> None:
+    def __init__(self, assign: AssignRule, inflation_radius_cells: float = 1.0) -> None:
         """Store the settings; :meth:`reset` prepares an episode."""
+        self.assign = assign
         self.inflation_radius_cells = float(inflation_radius_cells)
         self._planner: FrontierPlanner | None = None
-
-    @staticmethod
-    def assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
-        """Distinct frontiers minimising the total ``d_i(s) + d_goal(s)``."""
-        return assign_distinct(to_frontier + to_goal[None, :])
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
         """Start an episode (the planner is deterministic; ``world`` must be None)."""
@@ -184,7 +185,26 @@ class OptimisticAgent:
         return () if self._planner is None else self._planner.last_candidates
 
     def act(self, observations: dict[str, dict]) -> dict[str, int]:
-        """Assign robots to frontiers and move each one toward its own."""
+        """Assign robots to frontiers (or the goal once seen) and move each one."""
         if self._planner is None:
             raise RuntimeError("call reset(task) before act()")
         return self._planner.act(observations)
+
+
+def _optimistic_assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
+    """Distinct frontiers minimising the total ``d_i(s) + d_goal(s)``."""
+    return assign_distinct(to_frontier + to_goal[None, :])
+
+
+class OptimisticAgent(FrontierAgent):
+    """Optimistic multi-robot planner (linear sum assignment of frontiers, ref).
+
+    Args:
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+    """
+
+    name = "optimistic"
+
+    def __init__(self, inflation_radius_cells: float = 1.0) -> None:
+        """Assign by :func:`assign_distinct` on ``d_i(s) + d_goal(s)``."""
+        super().__init__(_optimistic_assign, inflation_radius_cells)
