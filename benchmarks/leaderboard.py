@@ -399,7 +399,7 @@ def scatter_png(records: Sequence[Mapping[str, Any]], world: str, a: str, b: str
         ax.set_aspect("equal")
         ax.set_xlabel(f"{b} cost [m]")
         ax.set_ylabel(f"{a} cost [m]")
-        ax.set_title(f"{world}, {_robots(n)}, seeds where both succeeded: {len(seeds)}")
+        ax.set_title(f"{world}, {_robots(n)}\n{len(seeds)} seeds where both succeeded", fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
     # No metadata: the same results give the same bytes.
