@@ -28,6 +28,7 @@ import platform
 import statistics
 import sys
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
@@ -55,7 +56,7 @@ GOALS = {True: 1000.0, False: 5000.0}
 
 
 @dataclass
-class _Case:
+class _Case(ABC):
     """One timed configuration and what has been measured of it so far."""
 
     name: str
@@ -77,8 +78,9 @@ class _Case:
         self.reset_s.append(time.perf_counter() - start)
         self.next_seed += 1
 
+    @abstractmethod
     def _reset(self, seed: int) -> Any:
-        raise NotImplementedError
+        """Reset the env of this case on ``seed``; return its observations."""
 
     def run(self, seconds: float) -> None:
         """Step for about ``seconds`` of wall time; record the step times."""
@@ -89,8 +91,9 @@ class _Case:
         self.step_s.extend(times)
         self.round_rates.append(len(times) / sum(times))
 
+    @abstractmethod
     def _step(self) -> float:
-        raise NotImplementedError
+        """Take one step; return its wall time [s]."""
 
 
 class _TeamCase(_Case):
