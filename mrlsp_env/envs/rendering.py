@@ -29,8 +29,9 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from mrlsp_env.maps.world import FREE, UNKNOWN, World
+from mrlsp_env.maps.world import UNKNOWN, World
 from mrlsp_env.render import GOAL_RGB, SEMANTIC_RGB
+from mrlsp_env.subgoals import frontier_mask
 
 if TYPE_CHECKING:
     from mrlsp_env.envs.model import SimState
@@ -78,7 +79,6 @@ for _cls, _rgb in SEMANTIC_RGB.items():
     _LUT[int(_cls)] = _rgb
     _LUT[int(_cls) | 1 << _UNKNOWN_BIT] = np.round(np.array(_rgb) * UNKNOWN_BRIGHTNESS)
 _LUT[1 << _FRONTIER_BIT :] = FRONTIER_RGB
-_NEIGHBOURS_8 = np.ones((3, 3), dtype=np.uint8)
 
 
 def robot_rgb(index: int) -> tuple[int, int, int]:
@@ -184,13 +184,6 @@ def _background(height: int, width: int) -> np.ndarray:
     frame[:] = BACKGROUND_RGB
     frame.flags.writeable = False
     return frame
-
-
-def frontier_mask(known: np.ndarray) -> np.ndarray:
-    """Return ``bool[rows, cols]``: unknown cells with a known-free 8-neighbour (frontier)."""
-    free = (known == FREE).astype(np.uint8)
-    near_free = cv2.dilate(free, _NEIGHBOURS_8, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    return (known == UNKNOWN) & (near_free > 0)
 
 
 def _fixed(points: np.ndarray) -> np.ndarray:
