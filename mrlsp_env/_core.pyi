@@ -125,3 +125,26 @@ def subgoal_distances(
     npt.NDArray[np.float64],
 ]:
     """Robot-frontier, frontier-goal, frontier-frontier (or None), robot-goal [cells]."""
+
+def lsp_ordering_cost(
+    order: npt.NDArray[np.int64],
+    first_distance: float,
+    prob_feasible: npt.NDArray[np.float64],
+    success_cost: npt.NDArray[np.float64],
+    exploration_cost: npt.NDArray[np.float64],
+    frontier_to_goal: npt.NDArray[np.float64],
+    frontier_to_frontier: npt.NDArray[np.float64],
+    prob_cutoff: float,
+) -> float:
+    """LSP expected cost [cells] of visiting the subgoals ``order`` in turn (see ``agents.lsp``)."""
+
+def lsp_costs(
+    prob_feasible: npt.NDArray[np.float64],
+    success_cost: npt.NDArray[np.float64],
+    exploration_cost: npt.NDArray[np.float64],
+    frontier_to_goal: npt.NDArray[np.float64],
+    frontier_to_frontier: npt.NDArray[np.float64],
+    robot_to_frontier: npt.NDArray[np.float64],
+    prob_cutoff: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Costs ``float64[n, m]``, tails ``float64[m]``, best orderings ``int64[n, m]`` (-1 pad)."""

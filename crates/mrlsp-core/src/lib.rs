@@ -12,6 +12,7 @@ pub mod error;
 pub mod frontier;
 pub mod grid;
 pub mod laser;
+pub mod lsp;
 pub mod motion;
 pub mod raycast;
 
