@@ -7,12 +7,14 @@ Every planner follows the :class:`~agents.protocol.Agent` protocol; build one by
     actions = agent.act(observations)
 
 Planners: ``known_map`` (:class:`KnownMapAgent`, the oracle lower bound), ``optimistic``
-(:class:`OptimisticAgent`, the non-learned LSA baseline) and ``nearest_frontier``
-(:class:`NearestFrontierAgent`, Yamauchi 1997). Later planners join with
-:func:`register_planner`.
+(:class:`OptimisticAgent`, the non-learned LSA baseline), ``nearest_frontier``
+(:class:`NearestFrontierAgent`, Yamauchi 1997) and ``lsa_lsp`` (:class:`LSALSPAgent`,
+learned subgoal properties with LSP costs and linear sum assignment; LSP with one robot).
+Later planners join with :func:`register_planner`.
 """
 
 from agents.known_map import KnownMapAgent
+from agents.lsa_lsp import LSALSPAgent
 from agents.navigation import Navigator, Target
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
@@ -23,6 +25,7 @@ __all__ = [
     "PLANNERS",
     "Agent",
     "KnownMapAgent",
+    "LSALSPAgent",
     "NearestFrontierAgent",
     "Navigator",
     "OptimisticAgent",

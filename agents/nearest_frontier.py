@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.optimistic import FrontierAgent
+from agents.optimistic import AssignmentProblem, FrontierAgent
 
 __all__ = ["NearestFrontierAgent", "claim_nearest"]
 
@@ -42,9 +42,9 @@ def claim_nearest(distances: np.ndarray) -> np.ndarray:
     return result
 
 
-def _nearest_assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
+def _nearest_assign(problem: AssignmentProblem) -> np.ndarray:
     """Nearest unclaimed frontier per robot, in index order (``to_goal`` unused)."""
-    return claim_nearest(to_frontier)
+    return claim_nearest(problem.to_frontier)
 
 
 class NearestFrontierAgent(FrontierAgent):

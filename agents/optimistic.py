@@ -21,7 +21,9 @@ without it, so no robot waits forever in front of it.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -30,13 +32,33 @@ from agents.navigation import Navigator, Target, TeamView, goal_seen, team_view
 from agents.protocol import TaskInfo
 from mrlsp_env.maps.world import World
 
-__all__ = ["FrontierPlanner", "OptimisticAgent", "assign_distinct"]
+__all__ = ["AssignmentProblem", "FrontierPlanner", "OptimisticAgent", "assign_distinct"]
 
 _log = logging.getLogger(__name__)
 
-#: An assignment rule: ``(robot_to_frontier[n, m], frontier_to_goal[m]) -> int64[n]``
-#: columns (-1: no frontier for that robot).
-AssignRule = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+@dataclass(frozen=True)
+class AssignmentProblem:
+    """What an assignment rule sees in one step: the candidate frontiers and distances.
+
+    Attributes:
+        view: The team state.
+        observations: The step's observations (learned planners read the panoramas).
+        frontiers: The ``m`` candidate frontiers (reachable, not blocked), with stable ids.
+        to_frontier: ``float64[n, m]`` robot -> frontier distances [cells].
+        to_goal: ``float64[m]`` frontier -> goal distances through unknown space [cells].
+    """
+
+    view: TeamView
+    observations: Mapping[str, Mapping[str, Any]]
+    frontiers: Sequence[Any]
+    to_frontier: np.ndarray
+    to_goal: np.ndarray
+
+
+#: An assignment rule: ``problem -> int64[n]`` the frontier column of each robot
+#: (-1: no frontier for that robot).
+AssignRule = Callable[[AssignmentProblem], np.ndarray]
 
 
 def assign_distinct(cost: np.ndarray) -> np.ndarray:
@@ -114,7 +136,14 @@ class FrontierPlanner:
             open_ids = np.array([int(f.id) not in self.blocked for f in frontiers], dtype=bool)
             keep = np.flatnonzero(reachable & open_ids)
             self.last_candidates = tuple(int(frontiers[s].id) for s in keep)
-            columns = self._assign(to_frontier[:, keep], to_goal[keep])
+            problem = AssignmentProblem(
+                view=view,
+                observations=observations,
+                frontiers=[frontiers[s] for s in keep],
+                to_frontier=to_frontier[:, keep],
+                to_goal=to_goal[keep],
+            )
+            columns = self._assign(problem)
             targets = [
                 Target.goal(view.goal_cell, through_unknown=True)
                 if s < 0
@@ -154,8 +183,8 @@ class FrontierAgent:
             for a robot heading for the goal.
 
     Args:
-        assign: ``(to_frontier float64[n, m], to_goal float64[m]) -> int64[n]`` the
-            frontier column of each robot (-1: none).
+        assign: ``AssignmentProblem -> int64[n]`` the frontier column of each robot
+            (-1: none).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
     """
 
@@ -191,9 +220,9 @@ class FrontierAgent:
         return self._planner.act(observations)
 
 
-def _optimistic_assign(to_frontier: np.ndarray, to_goal: np.ndarray) -> np.ndarray:
+def _optimistic_assign(problem: AssignmentProblem) -> np.ndarray:
     """Distinct frontiers minimising the total ``d_i(s) + d_goal(s)``."""
-    return assign_distinct(to_frontier + to_goal[None, :])
+    return assign_distinct(problem.to_frontier + problem.to_goal[None, :])
 
 
 class OptimisticAgent(FrontierAgent):

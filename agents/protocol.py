@@ -37,6 +37,9 @@ class TaskInfo:
         num_robots: Team size (``len(agents)``).
         goal_radius_cells: A robot this close to the goal, with a clear line to it, has
             reached it [cells].
+        world_kind: The kind of building (``"office"`` or ``"maze"``; the env's
+            ``world_kind``), so learned planners can pick the matching weights; ``None``
+            when unknown. It describes the task, not the map.
     """
 
     agents: tuple[str, ...]
@@ -46,6 +49,7 @@ class TaskInfo:
     map_shape: tuple[int, int]
     num_robots: int
     goal_radius_cells: float
+    world_kind: str | None = None
 
     def __post_init__(self) -> None:
         """Check that the fields agree."""
@@ -85,6 +89,7 @@ class TaskInfo:
             map_shape=map_shape,  # type: ignore[arg-type]
             num_robots=len(agents),
             goal_radius_cells=float(cfg.goal_radius_steps * cfg.step_cells),
+            world_kind=getattr(base, "world_kind", None),
         )
 
 

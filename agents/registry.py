@@ -12,6 +12,7 @@ from collections.abc import Callable
 from typing import Any
 
 from agents.known_map import KnownMapAgent
+from agents.lsa_lsp import LSALSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
@@ -23,6 +24,7 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "known_map": KnownMapAgent,
     "optimistic": OptimisticAgent,
     "nearest_frontier": NearestFrontierAgent,
+    "lsa_lsp": LSALSPAgent,
 }
 
 

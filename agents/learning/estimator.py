@@ -1,0 +1,113 @@
+"""Subgoal properties from a trained network: the planners' view of :mod:`agents.learning`.
+
+:class:`SubgoalEstimator` wraps a loaded :class:`~agents.learning.model.SubgoalNet`: it
+takes the uint8 images and positions of :func:`agents.learning.features.subgoal_inputs`
+and returns ``P_S``, ``R_S`` and ``R_E`` [cells] as numpy arrays, batched, without
+gradients. :func:`images_to_tensor` is the one conversion from stored images to network
+input, used by training and planning alike.
+
+Example:
+    >>> est = SubgoalEstimator.load("office")  # the shipped office weights
+    >>> est.net.config.image_shape
+    (16, 64)
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from agents.learning.checkpoint import load_checkpoint
+from agents.learning.model import SubgoalNet
+
+__all__ = ["WEIGHTS_DIR", "SubgoalEstimator", "images_to_tensor", "shipped_weights"]
+
+#: Folder of the shipped weights (``office.pt``, ``maze.pt``).
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+
+
+def shipped_weights(world: str) -> Path:
+    """Path of the shipped checkpoint of ``world`` (``"office"`` or ``"maze"``)."""
+    if world not in ("office", "maze"):
+        raise ValueError(f"world must be 'office' or 'maze', got {world!r}")
+    return WEIGHTS_DIR / f"{world}.pt"
+
+
+def images_to_tensor(
+    images: np.ndarray | torch.Tensor, image_shape: tuple[int, int]
+) -> torch.Tensor:
+    """Convert ``uint8[k, h, w, 3]`` images to ``float32[k, 3, H, W]`` in ``[0, 1]``.
+
+    Images larger than ``image_shape`` by an integer factor are shrunk by average pooling
+    (area averaging), so stored 32 x 128 images feed a 16 x 64 network.
+
+    Raises:
+        ValueError: the images are not ``[k, h, w, 3]`` or not an integer multiple of
+            ``image_shape``.
+    """
+    tensor = torch.as_tensor(images)
+    if tensor.ndim != 4 or tensor.shape[-1] != 3:
+        raise ValueError(f"images must be [k, height, width, 3], got {tuple(tensor.shape)}")
+    height, width = image_shape
+    fy, ry = divmod(int(tensor.shape[1]), height)
+    fx, rx = divmod(int(tensor.shape[2]), width)
+    if ry or rx or fy < 1 or fy != fx:
+        raise ValueError(
+            f"images of {tuple(tensor.shape[1:3])} pixels cannot feed a network of "
+            f"{tuple(image_shape)}: need the same integer factor on both sides"
+        )
+    x = tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0)
+    if fy > 1:
+        x = torch.nn.functional.avg_pool2d(x, fy)
+    return x.contiguous()
+
+
+class SubgoalEstimator:
+    """Batched inference of subgoal properties.
+
+    Args:
+        net: A trained network (put in eval mode).
+        world: The world it was trained on (informational).
+    """
+
+    def __init__(self, net: SubgoalNet, world: str | None = None) -> None:
+        """Wrap ``net``."""
+        self.net = net.eval()
+        self.world = world
+
+    @classmethod
+    def load(cls, source: str | os.PathLike[str]) -> SubgoalEstimator:
+        """Load ``"office"``/``"maze"`` (the shipped weights) or a checkpoint path.
+
+        Raises:
+            FileNotFoundError: no such checkpoint.
+            agents.learning.checkpoint.CheckpointError: the file is unusable.
+        """
+        path = shipped_weights(str(source)) if str(source) in ("office", "maze") else Path(source)
+        net, info = load_checkpoint(path)
+        return cls(net, info.get("world"))
+
+    def estimate(
+        self, images: np.ndarray, positions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(prob_feasible, success_cost, exploration_cost)``, ``float64[k]`` each.
+
+        Costs are in cells and clipped at 0.
+
+        Args:
+            images: ``uint8[k, h, w, 3]`` from :func:`~agents.learning.features.subgoal_inputs`.
+            positions: ``float32[k, 4]`` from the same call.
+        """
+        k = len(images)
+        if k == 0:
+            empty = np.zeros(0)
+            return empty, empty.copy(), empty.copy()
+        x = images_to_tensor(images, self.net.config.image_shape)
+        p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1)
+        with torch.inference_mode():
+            out = self.net(x, p).double().numpy()
+        prob = 1.0 / (1.0 + np.exp(-out[:, 0]))
+        return prob, np.maximum(out[:, 1], 0.0), np.maximum(out[:, 2], 0.0)

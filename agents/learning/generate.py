@@ -1,0 +1,466 @@
+"""Training data of the subgoal-property network: ``python -m agents.learning.generate``.
+
+DESIGN.md section 7 (ref): the optimistic planner drives a robot through training maps;
+at every step, every *new* frontier (a cell set the frontier tracker has not seen
+before) that the planners would consider (reachable by a robot, goal reachable through
+unknown space) becomes one sample: the panorama of the closest robot rolled to the
+subgoal (:func:`agents.learning.features.subgoal_inputs`), the subgoal and goal positions
+in that view's frame, and the labels of :func:`agents.learning.labels.subgoal_labels`.
+
+Output folder: one compressed shard ``shard_<seed>.npz`` per map (written atomically, so
+an interrupted run resumes where it stopped: finished shards are kept) and
+``manifest.json`` with the settings, the seeds and per-map counts. A folder made with
+other settings is refused. Test maps (seeds 2000-2099) are refused.
+
+Example:
+    python -m agents.learning.generate --world office --seeds 1000-1499 --out data/office
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
+from agents.learning.labels import subgoal_labels
+
+__all__ = [
+    "SAMPLE_FIELDS",
+    "GenerateSettings",
+    "generate",
+    "generate_map",
+    "load_shards",
+    "main",
+]
+
+_log = logging.getLogger(__name__)
+
+FORMAT_VERSION = 1
+MANIFEST_FILE = "manifest.json"
+TEST_SEED_RANGE = range(2000, 2100)
+#: Arrays of every shard, one row per sample.
+SAMPLE_FIELDS: tuple[str, ...] = (
+    "images",
+    "positions",
+    "prob_feasible",
+    "success_cost",
+    "exploration_cost",
+    "positive_weight",
+    "negative_weight",
+    "seed",
+    "step",
+    "frontier_id",
+    "robot_distance",
+    "goal_distance",
+)
+
+
+@dataclass(frozen=True)
+class GenerateSettings:
+    """Settings of one data set (everything that changes its samples).
+
+    Attributes:
+        world: ``"office"`` or ``"maze"``.
+        small: Use the small test-size worlds.
+        num_robots: Team size of the optimistic planner that drives.
+        max_cycles: Step limit per map.
+        image_shape: ``(height, width)`` of the stored images.
+        camera_shape: ``(height, width)`` of the rendered panorama.
+    """
+
+    world: str = "office"
+    small: bool = False
+    num_robots: int = 1
+    max_cycles: int = 1000
+    image_shape: tuple[int, int] = IMAGE_SHAPE
+    camera_shape: tuple[int, int] = (128, 512)
+
+    def __post_init__(self) -> None:
+        """Check the fields."""
+        if self.world not in ("office", "maze"):
+            raise ValueError(f"world must be 'office' or 'maze', got {self.world!r}")
+        for name in ("num_robots", "max_cycles"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        for name in ("image_shape", "camera_shape"):
+            shape = tuple(getattr(self, name))
+            if len(shape) != 2 or any(int(v) < 1 for v in shape):
+                raise ValueError(f"{name} must be (height, width) > 0, got {shape}")
+            object.__setattr__(self, name, tuple(int(v) for v in shape))
+
+    def to_json(self) -> dict[str, Any]:
+        """The settings as stored in the manifest."""
+        return {"format": FORMAT_VERSION, **json.loads(json.dumps(asdict(self)))}
+
+
+def _make_env(settings: GenerateSettings) -> Any:
+    from mrlsp_env import maze_v0, office_v0
+    from mrlsp_env.maps.maze import MazeConfig
+    from mrlsp_env.maps.office import OfficeConfig
+
+    module = {"office": office_v0, "maze": maze_v0}[settings.world]
+    kwargs: dict[str, Any] = {}
+    if settings.small:
+        kwargs["world_config"] = (
+            OfficeConfig.small() if settings.world == "office" else MazeConfig.small()
+        )
+        if settings.world == "maze":
+            kwargs["goal_radius_steps"] = 1.0
+    height, width = settings.camera_shape
+    return module.parallel_env(
+        num_robots=settings.num_robots,
+        camera=True,
+        camera_height_px=height,
+        camera_width_px=width,
+        camera_threads=1,
+        max_cycles=settings.max_cycles,
+        **kwargs,
+    )
+
+
+def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]:
+    """Drive the optimistic planner through the map of ``seed``; return its samples.
+
+    Returns:
+        ``{field: array}`` for every name of :data:`SAMPLE_FIELDS` (zero rows when no
+        frontier qualified), plus ``"episode"``: ``[steps, success, cost_cells]``.
+    """
+    from agents.navigation import team_view
+    from agents.optimistic import OptimisticAgent
+    from agents.protocol import TaskInfo
+    from mrlsp_env import subgoals
+
+    env = _make_env(settings)
+    observations, _ = env.reset(seed=int(seed))
+    task = TaskInfo.from_env(env)
+    planner = OptimisticAgent()
+    planner.reset(task)
+    world = env.world
+    tracker = subgoals.FrontierTracker()
+    seen: set[int] = set()
+    rows: dict[str, list[np.ndarray]] = {name: [] for name in SAMPLE_FIELDS}
+    step = 0
+    infos: Mapping[str, Any] = {}
+    while env.agents:
+        view = team_view(observations, task)
+        frontiers = tracker.update(view.known)
+        new = [k for k, f in enumerate(frontiers) if int(f.id) not in seen]
+        seen.update(int(f.id) for f in frontiers)
+        if new:
+            dist = subgoals.subgoal_distances(view.known, view.cells, frontiers, view.goal_cell)
+            to_frontier = np.asarray(dist.robot_to_frontier)
+            to_goal = np.asarray(dist.frontier_to_goal)
+            closest = np.argmin(to_frontier, axis=0)
+            usable = [
+                k for k in new if np.isfinite(to_goal[k]) and np.isfinite(to_frontier[:, k]).any()
+            ]
+            for robot in sorted({int(closest[k]) for k in usable}):
+                mine = [k for k in usable if int(closest[k]) == robot]
+                labels = subgoal_labels(
+                    world.occupancy,
+                    view.known,
+                    frontiers,
+                    view.cells[robot],
+                    view.goal_cell,
+                    to_goal,
+                )
+                agent = view.agents[robot]
+                points = np.array([frontiers[k].point for k in mine], dtype=np.int64)
+                images, positions = subgoal_inputs(
+                    observations[agent]["panorama"],
+                    view.positions[robot],
+                    points,
+                    view.goal_cell,
+                    settings.image_shape,
+                )
+                rows["images"].append(images)
+                rows["positions"].append(positions)
+                for name in (
+                    "prob_feasible",
+                    "success_cost",
+                    "exploration_cost",
+                    "positive_weight",
+                    "negative_weight",
+                ):
+                    rows[name].append(getattr(labels, name)[mine])
+                rows["seed"].append(np.full(len(mine), int(seed), dtype=np.int32))
+                rows["step"].append(np.full(len(mine), step, dtype=np.int32))
+                rows["frontier_id"].append(np.array([frontiers[k].id for k in mine], np.int32))
+                rows["robot_distance"].append(to_frontier[robot, mine].astype(np.float32))
+                rows["goal_distance"].append(to_goal[mine].astype(np.float32))
+        actions = planner.act(observations)
+        observations, _, _, _, infos = env.step(actions)
+        step += 1
+    env.close()
+    last = infos[task.agents[0]] if infos else {}
+    cost = last.get("cost_m")
+    out = _stack(rows, settings.image_shape)
+    out["episode"] = np.array(
+        [
+            step,
+            float(bool(last.get("success"))),
+            np.nan if cost is None else cost / task.resolution_m,
+        ],
+        dtype=np.float64,
+    )
+    return out
+
+
+def _stack(
+    rows: Mapping[str, list[np.ndarray]], image_shape: tuple[int, int]
+) -> dict[str, np.ndarray]:
+    empty: dict[str, np.ndarray] = {
+        "images": np.zeros((0, *image_shape, 3), np.uint8),
+        "positions": np.zeros((0, 4), np.float32),
+    }
+    out = {}
+    for name in SAMPLE_FIELDS:
+        if rows[name]:
+            out[name] = np.concatenate(rows[name])
+        else:
+            dtype = np.int32 if name in ("seed", "step", "frontier_id") else np.float32
+            out[name] = empty.get(name, np.zeros(0, dtype))
+    return out
+
+
+# ---- files ---------------------------------------------------------------------------
+
+
+def shard_path(out: Path, seed: int) -> Path:
+    """Path of the shard of map ``seed``."""
+    return Path(out) / f"shard_{int(seed)}.npz"
+
+
+def _write_shard(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as handle:
+        np.savez_compressed(handle, **arrays)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def _read_shard(path: Path) -> dict[str, np.ndarray] | None:
+    """The shard's arrays, or ``None`` when the file is missing or unreadable."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in (*SAMPLE_FIELDS, "episode")}
+    except (OSError, ValueError, KeyError, EOFError):
+        return None
+    sizes = {len(arrays[name]) for name in SAMPLE_FIELDS}
+    return arrays if len(sizes) == 1 else None
+
+
+def _worker(job: tuple[GenerateSettings, int, str]) -> tuple[int, int, float, list[float]]:
+    settings, seed, out = job
+    started = time.perf_counter()
+    arrays = generate_map(settings, seed)
+    _write_shard(shard_path(Path(out), seed), arrays)
+    return (
+        seed,
+        len(arrays["prob_feasible"]),
+        time.perf_counter() - started,
+        arrays["episode"].tolist(),
+    )
+
+
+def _check_manifest(out: Path, settings: GenerateSettings) -> dict[str, Any]:
+    path = out / MANIFEST_FILE
+    if not path.exists():
+        return {"settings": settings.to_json(), "maps": {}}
+    manifest = json.loads(path.read_text(encoding="utf-8"))
+    if manifest.get("settings") != settings.to_json():
+        raise ValueError(
+            f"{out} holds data of other settings:\n"
+            f"  stored {json.dumps(manifest.get('settings'))}\n"
+            f"  now    {json.dumps(settings.to_json())}\nuse another --out or the same settings"
+        )
+    return manifest
+
+
+def check_training_seeds(seeds: Sequence[int]) -> list[int]:
+    """Return ``seeds`` as a list; raise ``ValueError`` if any is a test seed (2000-2099)."""
+    seeds = [int(s) for s in seeds]
+    bad = sorted({s for s in seeds if s in TEST_SEED_RANGE})
+    if bad:
+        raise ValueError(
+            f"seeds {bad[:5]}{'...' if len(bad) > 5 else ''} are test maps (2000-2099); "
+            "train on other seeds (the default is 1000-1499)"
+        )
+    if len(set(seeds)) != len(seeds):
+        raise ValueError("seeds name a map twice; give each once")
+    return seeds
+
+
+def generate(
+    settings: GenerateSettings,
+    seeds: Sequence[int],
+    out: str | os.PathLike[str],
+    workers: int = 2,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Generate (or finish generating) the data set of ``seeds`` in ``out``.
+
+    Args:
+        settings: The data settings.
+        seeds: Training map seeds (test seeds 2000-2099 are refused).
+        out: Output folder (created); shards already there are kept.
+        workers: Worker processes (0: in this process).
+        progress: Show a progress bar when stderr is a terminal.
+
+    Returns:
+        The manifest (also written to ``out/manifest.json``).
+    """
+    from mrlsp_env.io import atomic_write_json
+
+    seeds = check_training_seeds(seeds)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = _check_manifest(out, settings)
+    maps: dict[str, Any] = manifest["maps"]
+    todo = [s for s in seeds if str(s) not in maps or _read_shard(shard_path(out, s)) is None]
+    manifest["seeds"] = sorted(set(manifest.get("seeds", [])) | set(seeds))
+    jobs = [(settings, s, str(out)) for s in todo]
+    started = time.perf_counter()
+    bar = _progress(len(seeds), len(seeds) - len(todo), progress)
+    try:
+        if workers <= 0 or len(jobs) <= 1:
+            results = map(_worker, jobs)
+        else:
+            pool = multiprocessing.get_context("spawn").Pool(workers)
+            results = pool.imap_unordered(_worker, jobs)
+        for seed, count, wall, episode in results:
+            maps[str(seed)] = {
+                "samples": count,
+                "wall_s": round(wall, 3),
+                "steps": int(episode[0]),
+                "success": bool(episode[1]),
+            }
+            bar.update(1)
+            bar.set_postfix(samples=sum(m["samples"] for m in maps.values()))
+            if len(maps) % 10 == 0:
+                atomic_write_json(out / MANIFEST_FILE, _finish(manifest))
+    finally:
+        if workers > 0 and len(jobs) > 1:
+            pool.close()
+            pool.join()
+        bar.close()
+        manifest["last_run"] = {
+            "maps": len(jobs),
+            "wall_s": round(time.perf_counter() - started, 2),
+            "workers": workers,
+            "command": " ".join(sys.argv) if sys.argv else "",
+        }
+        atomic_write_json(out / MANIFEST_FILE, _finish(manifest))
+    return manifest
+
+
+def _finish(manifest: dict[str, Any]) -> dict[str, Any]:
+    maps = manifest["maps"]
+    manifest["total_samples"] = int(sum(m["samples"] for m in maps.values()))
+    manifest["generation_cpu_s"] = round(sum(m["wall_s"] for m in maps.values()), 2)
+    return manifest
+
+
+@dataclass
+class _NullBar:
+    n: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def update(self, k: int) -> None:
+        self.n += k
+
+    def set_postfix(self, **kwargs: Any) -> None:
+        self.extra = kwargs
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: int, done: int, enabled: bool) -> Any:
+    if not (enabled and sys.stderr.isatty()):
+        return _NullBar(done)
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, unit="map", desc="generate", dynamic_ncols=True)
+
+
+def load_shards(
+    folder: str | os.PathLike[str], seeds: Sequence[int] | None = None
+) -> dict[str, np.ndarray]:
+    """Load and concatenate the shards of ``folder`` (all seeds of its manifest by default).
+
+    Raises:
+        FileNotFoundError: no manifest, or a listed shard is missing or unreadable.
+    """
+    folder = Path(folder)
+    path = folder / MANIFEST_FILE
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found; run `python -m agents.learning.generate` first")
+    manifest = json.loads(path.read_text(encoding="utf-8"))
+    wanted = sorted(int(s) for s in manifest["maps"]) if seeds is None else [int(s) for s in seeds]
+    parts = []
+    for seed in wanted:
+        arrays = _read_shard(shard_path(folder, seed))
+        if arrays is None:
+            raise FileNotFoundError(
+                f"shard of seed {seed} in {folder} is missing or unreadable; rerun the generator"
+            )
+        parts.append(arrays)
+    if not parts:
+        raise FileNotFoundError(f"{folder} holds no shards")
+    return {name: np.concatenate([p[name] for p in parts]) for name in SAMPLE_FIELDS}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    from mrlsp_env.maps.__main__ import parse_seeds
+
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.learning.generate", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--world", choices=("office", "maze"), default="office")
+    parser.add_argument(
+        "--seeds", default="1000-1499", help="training map seeds (default 1000-1499)"
+    )
+    parser.add_argument("--out", type=Path, help="output folder (default data/<world>)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--small", action="store_true", help="small test-size worlds")
+    parser.add_argument("--robots", type=int, default=1, help="team size of the driving planner")
+    parser.add_argument("--max-cycles", type=int, default=1000, help="step limit per map")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        settings = GenerateSettings(
+            world=args.world, small=args.small, num_robots=args.robots, max_cycles=args.max_cycles
+        )
+        seeds = parse_seeds(args.seeds)
+        out = args.out or Path("data") / (f"{args.world}_small" if args.small else args.world)
+        manifest = generate(settings, seeds, out, args.workers, not args.no_progress)
+    except ValueError as err:
+        parser.error(str(err))
+    _log.info(
+        "%d maps, %d samples in %s (%.1f s this run)",
+        len(manifest["maps"]),
+        manifest["total_samples"],
+        out,
+        manifest["last_run"]["wall_s"],
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

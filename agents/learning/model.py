@@ -1,0 +1,190 @@
+"""The subgoal-property network (Khanal and Stein, ICRA 2023, section IV; DESIGN.md section 7).
+
+The paper's structure, scaled to train on two CPU cores: the panorama rolled to the
+subgoal passes through ``early_blocks`` convolution blocks; the robot-frame positions of
+subgoal and goal (four numbers) are then broadcast over the feature map and concatenated
+as channels ("injected"); ``late_blocks`` more convolution blocks follow, then fully
+connected layers to three outputs: the logit of ``P_S`` (``prob_feasible``), ``R_S``
+(``success_cost``) and ``R_E`` (``exploration_cost``), both costs in cells.
+
+The paper uses a 128 x 512 image, 4 + 9 convolutions and 5 fully connected layers; the
+defaults here take a 16 x 64 image (area-averaged from the 128 x 512 panorama: on two
+CPU cores a 32 x 128 input trained 3-4x slower per sample), 2 blocks of one 3 x 3
+convolution, the injection, 3 blocks of two (2 + 6 convolutions; 2 x 2 max pooling after
+each block until the feature map is 2 rows tall), and 4 fully connected layers.
+:class:`NetConfig` records the choice and travels with every checkpoint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+__all__ = ["COST_SCALE", "NetConfig", "SubgoalNet", "subgoal_loss"]
+
+#: Scales of the cost terms in the loss [cells] (ref: ``R_S`` over 100^2, ``R_E`` over 200^2).
+COST_SCALE = {"success": 100.0, "exploration": 200.0}
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Architecture of :class:`SubgoalNet`.
+
+    Attributes:
+        image_shape: ``(height, width)`` of the input image.
+        early_channels: Output channels of each convolution block before the positions
+            are injected (each block: two 3 x 3 convolutions with batch norm and ReLU,
+            then 2 x 2 max pooling while the map is taller than 2 rows).
+        late_channels: Output channels of each block after the injection.
+        hidden: Widths of the fully connected layers before the 3 outputs.
+        position_features: Numbers of position inputs (subgoal x, y, goal x, y).
+        early_convs: Convolutions per early block.
+        late_convs: Convolutions per late block.
+    """
+
+    image_shape: tuple[int, int] = (16, 64)
+    early_channels: tuple[int, ...] = (16, 32)
+    late_channels: tuple[int, ...] = (48, 64, 64)
+    hidden: tuple[int, ...] = (128, 64, 32)
+    position_features: int = 4
+    early_convs: int = 1
+    late_convs: int = 2
+
+    def __post_init__(self) -> None:
+        """Check the fields and that pooling leaves at least one pixel."""
+        height, width = self.image_shape
+        pools = self.pools
+        if height % (2**pools) or width % (2**pools) or min(height, width) < 2:
+            raise ValueError(
+                f"image_shape {self.image_shape} must be divisible by 2**{pools} "
+                f"(the 2 x 2 poolings that leave a feature map of height 2)"
+            )
+        for name in ("early_channels", "late_channels", "hidden"):
+            values = tuple(int(v) for v in getattr(self, name))
+            if not values or min(values) < 1:
+                raise ValueError(f"{name} must be a non-empty tuple of positive ints, got {values}")
+            object.__setattr__(self, name, values)
+        object.__setattr__(self, "image_shape", (int(height), int(width)))
+
+    @property
+    def pools(self) -> int:
+        """2 x 2 poolings: one after each block while the feature map is taller than 2."""
+        blocks = len(self.early_channels) + len(self.late_channels)
+        height, pools = int(self.image_shape[0]), 0
+        while pools < blocks and height > 2 and height % 2 == 0:
+            height //= 2
+            pools += 1
+        return pools
+
+    def to_dict(self) -> dict[str, list[int] | int]:
+        """JSON-ready fields (tuples become lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, values: dict) -> NetConfig:
+        """Inverse of :meth:`to_dict`; unknown keys raise ``ValueError``."""
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown NetConfig fields {unknown}; allowed: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def _block(cin: int, cout: int, convs: int, pool: bool) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for k in range(convs):
+        layers += [
+            nn.Conv2d(cin if k == 0 else cout, cout, 3, padding=1, bias=False),
+            nn.BatchNorm2d(cout),
+            nn.ReLU(inplace=True),
+        ]
+    if pool:
+        layers.append(nn.MaxPool2d(2))
+    return nn.Sequential(*layers)
+
+
+class SubgoalNet(nn.Module):
+    """CNN from (rolled panorama, positions) to (logit P_S, R_S, R_E).
+
+    Args:
+        config: The architecture.
+
+    Example:
+        >>> net = SubgoalNet(NetConfig())
+        >>> out = net(torch.zeros(2, 3, 32, 128), torch.zeros(2, 4))
+        >>> tuple(out.shape)
+        (2, 3)
+    """
+
+    def __init__(self, config: NetConfig | None = None) -> None:
+        """Build the layers."""
+        super().__init__()
+        self.config = config or NetConfig()
+        cfg = self.config
+        pools = cfg.pools
+        early, cin = [], 3
+        for k, cout in enumerate(cfg.early_channels):
+            early.append(_block(cin, cout, cfg.early_convs, k < pools))
+            cin = cout
+        self.early = nn.Sequential(*early)
+        late, cin = [], cin + cfg.position_features
+        for k, cout in enumerate(cfg.late_channels, start=len(cfg.early_channels)):
+            late.append(_block(cin, cout, cfg.late_convs, k < pools))
+            cin = cout
+        self.late = nn.Sequential(*late)
+        flat = cin * (cfg.image_shape[0] >> pools) * (cfg.image_shape[1] >> pools)
+        head: list[nn.Module] = []
+        for width in cfg.hidden:
+            head += [nn.Linear(flat, width), nn.ReLU(inplace=True)]
+            flat = width
+        head.append(nn.Linear(flat, 3))
+        self.head = nn.Sequential(*head)
+
+    def forward(self, images: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+        """Return ``[batch, 3]``: logit of ``P_S``, ``R_S`` and ``R_E`` [cells].
+
+        Args:
+            images: ``float32[batch, 3, height, width]`` in ``[0, 1]``.
+            positions: ``float32[batch, position_features]``.
+        """
+        x = self.early(images)
+        pos = positions[:, :, None, None].expand(-1, -1, x.shape[2], x.shape[3])
+        x = self.late(torch.cat([x, pos], dim=1))
+        out = self.head(torch.flatten(x, 1))
+        # Costs are predicted in units of their loss scale, so the head sees O(1) targets.
+        scale = out.new_tensor([1.0, COST_SCALE["success"], COST_SCALE["exploration"]])
+        return out * scale
+
+
+def subgoal_loss(
+    output: torch.Tensor,
+    prob_feasible: torch.Tensor,
+    success_cost: torch.Tensor,
+    exploration_cost: torch.Tensor,
+    positive_weight: torch.Tensor,
+    negative_weight: torch.Tensor,
+) -> torch.Tensor:
+    """Loss of a batch (DESIGN.md section 7; mean over the batch).
+
+    Weighted binary cross-entropy on ``P_S`` (positives weighted by ``positive_weight``,
+    negatives by ``negative_weight``), plus the squared error of ``R_S`` on positives
+    over ``100^2`` and of ``R_E`` on negatives over ``200^2`` (the latter weighted by the
+    negative weight, ref).
+    """
+    logit, success, exploration = output[:, 0], output[:, 1], output[:, 2]
+    positive = prob_feasible
+    negative = 1.0 - prob_feasible
+    xent = -(
+        positive * positive_weight * nn.functional.logsigmoid(logit)
+        + negative * negative_weight * nn.functional.logsigmoid(-logit)
+    )
+    success_err = positive * (success - success_cost) ** 2 / COST_SCALE["success"] ** 2
+    exploration_err = (
+        negative
+        * negative_weight
+        * (exploration - exploration_cost) ** 2
+        / COST_SCALE["exploration"] ** 2
+    )
+    return (xent + success_err + exploration_err).mean()

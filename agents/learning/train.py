@@ -1,0 +1,372 @@
+"""Train the subgoal-property network: ``python -m agents.learning.train``.
+
+DESIGN.md section 7 (ref): Adam, learning rate 0.002 halved after every epoch, 8 epochs,
+batch 32, the loss of :func:`agents.learning.model.subgoal_loss`. The data set
+(:mod:`agents.learning.generate`) is split *by map*: a seeded random
+``val_fraction`` of the maps is held out, so no validation sample shares a map with a
+training sample. After each epoch the validation metrics are computed and logged
+(``metrics.jsonl`` beside the checkpoint): ``P_S`` ROC-AUC and accuracy (threshold 0.5),
+``R_S`` mean absolute error on positives and ``R_E`` on negatives, both in metres.
+
+Runs are deterministic given ``--seed`` and the number of torch threads.
+
+Example:
+    python -m agents.learning.train --data data/office --out agents/learning/weights/office.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents.learning.checkpoint import save_checkpoint
+from agents.learning.estimator import images_to_tensor
+from agents.learning.generate import MANIFEST_FILE, load_shards
+from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
+
+__all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """Training settings (the command-line arguments).
+
+    Attributes:
+        epochs: Passes over the training maps' samples.
+        batch_size: Samples per step.
+        learning_rate: Initial Adam learning rate; halved after every epoch.
+        lr_decay: Factor applied to the learning rate after each epoch.
+        val_fraction: Fraction of maps held out for validation.
+        seed: Seed of the split, the initial weights and the batch order.
+        threads: torch CPU threads.
+        max_samples: Use at most this many training samples (a seeded random subset);
+            0 uses all.
+        net: The architecture.
+    """
+
+    epochs: int = 8
+    batch_size: int = 32
+    learning_rate: float = 0.002
+    lr_decay: float = 0.5
+    val_fraction: float = 0.1
+    seed: int = 0
+    threads: int = 2
+    max_samples: int = 0
+    net: NetConfig = field(default_factory=NetConfig)
+
+    def __post_init__(self) -> None:
+        """Check the fields."""
+        for name in ("epochs", "batch_size", "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not 0.0 < self.val_fraction < 1.0:
+            raise ValueError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
+        if not (self.learning_rate > 0 and 0 < self.lr_decay <= 1):
+            raise ValueError(
+                f"learning_rate must be > 0 and lr_decay in (0, 1], got "
+                f"{self.learning_rate}, {self.lr_decay}"
+            )
+        if self.max_samples < 0:
+            raise ValueError(f"max_samples must be >= 0, got {self.max_samples}")
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready settings."""
+        out = asdict(self)
+        out["net"] = self.net.to_dict()
+        return out
+
+
+def split_maps(seeds: Sequence[int], val_fraction: float, seed: int) -> tuple[list[int], list[int]]:
+    """Split map seeds into ``(train, validation)``; at least one map in each."""
+    seeds = sorted(int(s) for s in set(seeds))
+    if len(seeds) < 2:
+        raise ValueError(
+            f"need at least 2 maps to split into train and validation, got {len(seeds)}"
+        )
+    rng = np.random.default_rng(seed)
+    count = min(len(seeds) - 1, max(1, int(round(val_fraction * len(seeds)))))
+    val = sorted(int(s) for s in rng.choice(seeds, size=count, replace=False))
+    train = [s for s in seeds if s not in set(val)]
+    return train, val
+
+
+def roc_auc(labels: np.ndarray, scores: np.ndarray) -> float:
+    """Area under the ROC curve (Mann-Whitney, ties count half); NaN with one class only."""
+    labels = np.asarray(labels).astype(bool)
+    scores = np.asarray(scores, dtype=np.float64)
+    n_pos, n_neg = int(labels.sum()), int((~labels).sum())
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    order = np.argsort(scores, kind="mergesort")
+    ranks = np.empty(len(scores), dtype=np.float64)
+    sorted_scores = scores[order]
+    # Average ranks over ties.
+    starts = np.flatnonzero(np.r_[True, sorted_scores[1:] != sorted_scores[:-1]])
+    ends = np.r_[starts[1:], len(scores)]
+    for lo, hi in zip(starts, ends, strict=True):
+        ranks[order[lo:hi]] = 0.5 * (lo + hi - 1) + 1.0
+    return float((ranks[labels].sum() - n_pos * (n_pos + 1) / 2.0) / (n_pos * n_neg))
+
+
+class _Tensors:
+    """The samples as torch tensors (images kept uint8 until a batch is drawn)."""
+
+    def __init__(self, arrays: Mapping[str, np.ndarray], index: np.ndarray) -> None:
+        self.images = torch.from_numpy(np.ascontiguousarray(arrays["images"][index]))
+        self.fields = {
+            name: torch.from_numpy(np.ascontiguousarray(arrays[name][index], dtype=np.float32))
+            for name in (
+                "positions",
+                "prob_feasible",
+                "success_cost",
+                "exploration_cost",
+                "positive_weight",
+                "negative_weight",
+            )
+        }
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+    def batch(self, rows: torch.Tensor, image_shape: tuple[int, int]) -> tuple[torch.Tensor, ...]:
+        f = self.fields
+        return (
+            images_to_tensor(self.images[rows], image_shape),
+            f["positions"][rows],
+            f["prob_feasible"][rows],
+            f["success_cost"][rows],
+            f["exploration_cost"][rows],
+            f["positive_weight"][rows],
+            f["negative_weight"][rows],
+        )
+
+
+def evaluate(
+    net: SubgoalNet, data: _Tensors, resolution_m: float, batch_size: int = 256
+) -> dict[str, float]:
+    """Validation metrics of ``net`` on ``data`` (loss, AUC, accuracy, MAE in metres)."""
+    net.eval()
+    outputs, losses = [], []
+    with torch.inference_mode():
+        for start in range(0, len(data), batch_size):
+            rows = torch.arange(start, min(start + batch_size, len(data)))
+            x, pos, *labels = data.batch(rows, net.config.image_shape)
+            out = net(x, pos)
+            losses.append(float(subgoal_loss(out, *labels)) * len(rows))
+            outputs.append(out.numpy())
+    out = np.concatenate(outputs) if outputs else np.zeros((0, 3))
+    label = data.fields["prob_feasible"].numpy() > 0.5
+    prob = 1.0 / (1.0 + np.exp(-out[:, 0]))
+    success = data.fields["success_cost"].numpy()
+    exploration = data.fields["exploration_cost"].numpy()
+    mae_s = (
+        np.abs(np.maximum(out[label, 1], 0) - success[label]).mean() if label.any() else math.nan
+    )
+    mae_e = (
+        np.abs(np.maximum(out[~label, 2], 0) - exploration[~label]).mean()
+        if (~label).any()
+        else math.nan
+    )
+    return {
+        "loss": float(sum(losses) / max(len(data), 1)),
+        "auc": roc_auc(label, prob),
+        "accuracy": float(((prob > 0.5) == label).mean()) if len(label) else math.nan,
+        "success_cost_mae_m": float(mae_s * resolution_m),
+        "exploration_cost_mae_m": float(mae_e * resolution_m),
+        "positive_fraction": float(label.mean()) if len(label) else math.nan,
+        "samples": len(data),
+    }
+
+
+def _resolution_m(data_settings: Mapping[str, Any]) -> float:
+    from mrlsp_env.maps.maze import MazeConfig
+    from mrlsp_env.maps.office import OfficeConfig
+
+    world = data_settings["world"]
+    cls = OfficeConfig if world == "office" else MazeConfig
+    return float((cls.small() if data_settings.get("small") else cls()).resolution_m)
+
+
+def train(
+    data_dir: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    settings: TrainSettings,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Train a network on the data set in ``data_dir``; save the checkpoint to ``out``.
+
+    Returns:
+        The metadata stored in the checkpoint (settings, data, split, per-epoch metrics,
+        wall times). The per-epoch log is also written to ``<out>.metrics.jsonl``.
+    """
+    from mrlsp_env.io import atomic_write_text
+
+    started = time.perf_counter()
+    torch.set_num_threads(settings.threads)
+    torch.manual_seed(settings.seed)
+    data_dir = Path(data_dir)
+    manifest = json.loads((data_dir / MANIFEST_FILE).read_text(encoding="utf-8"))
+    data_settings = manifest["settings"]
+    world = data_settings["world"]
+    resolution = _resolution_m(data_settings)
+    seeds = sorted(int(s) for s in manifest["maps"])
+    train_maps, val_maps = split_maps(seeds, settings.val_fraction, settings.seed)
+    arrays = load_shards(data_dir, seeds)
+    in_val = np.isin(arrays["seed"], val_maps)
+    train_index = np.flatnonzero(~in_val)
+    if settings.max_samples and len(train_index) > settings.max_samples:
+        rng = np.random.default_rng(settings.seed)
+        train_index = np.sort(rng.choice(train_index, settings.max_samples, replace=False))
+    train_data = _Tensors(arrays, train_index)
+    val_data = _Tensors(arrays, np.flatnonzero(in_val))
+    del arrays
+    if len(train_data) == 0 or len(val_data) == 0:
+        raise ValueError(
+            f"{data_dir}: the split left {len(train_data)} training and {len(val_data)} "
+            "validation samples; generate more maps"
+        )
+    net = SubgoalNet(settings.net)
+    optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
+    schedule = torch.optim.lr_scheduler.StepLR(optimiser, step_size=1, gamma=settings.lr_decay)
+    generator = torch.Generator().manual_seed(settings.seed)
+    log_path = Path(str(out) + ".metrics.jsonl")
+    history: list[dict[str, Any]] = []
+    log_lines: list[str] = []
+    steps_per_epoch = math.ceil(len(train_data) / settings.batch_size)
+    for epoch in range(settings.epochs):
+        net.train()
+        epoch_started = time.perf_counter()
+        order = torch.randperm(len(train_data), generator=generator)
+        bar = _bar(steps_per_epoch, f"epoch {epoch + 1}/{settings.epochs}", progress)
+        total = 0.0
+        for k in range(steps_per_epoch):
+            rows = order[k * settings.batch_size : (k + 1) * settings.batch_size]
+            x, pos, *labels = train_data.batch(rows, settings.net.image_shape)
+            loss = subgoal_loss(net(x, pos), *labels)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * len(rows)
+            bar.update(1)
+            if k % 50 == 0:
+                bar.set_postfix(loss=f"{loss.item():.4f}")
+        bar.close()
+        lr = optimiser.param_groups[0]["lr"]
+        schedule.step()
+        metrics = evaluate(net, val_data, resolution)
+        record = {
+            "epoch": epoch + 1,
+            "lr": lr,
+            "train_loss": total / len(train_data),
+            "epoch_s": round(time.perf_counter() - epoch_started, 2),
+            **{f"val_{k}": v for k, v in metrics.items()},
+        }
+        history.append(record)
+        log_lines.append(json.dumps(record, sort_keys=True))
+        atomic_write_text(log_path, "\n".join(log_lines) + "\n")
+        _log.info(
+            "epoch %d: train loss %.4f, val loss %.4f, AUC %.3f, acc %.3f, R_S MAE %.2f m, "
+            "R_E MAE %.2f m (%.0f s)",
+            epoch + 1,
+            record["train_loss"],
+            metrics["loss"],
+            metrics["auc"],
+            metrics["accuracy"],
+            metrics["success_cost_mae_m"],
+            metrics["exploration_cost_mae_m"],
+            record["epoch_s"],
+        )
+    metadata = {
+        "world": world,
+        "data": {
+            "folder": str(data_dir),
+            "settings": data_settings,
+            "maps": len(seeds),
+            "seed_range": [seeds[0], seeds[-1]],
+            "samples_total": int(manifest.get("total_samples", 0)),
+            "generation_cpu_s": manifest.get("generation_cpu_s"),
+        },
+        "split": {
+            "train_maps": len(train_maps),
+            "val_maps": val_maps,
+            "train_samples": len(train_data),
+            "val_samples": len(val_data),
+        },
+        "training": settings.to_json(),
+        "history": history,
+        "final": history[-1],
+        "train_wall_s": round(time.perf_counter() - started, 1),
+        "torch": torch.__version__,
+        "command": " ".join(["python -m agents.learning.train", *sys.argv[1:]]),
+    }
+    save_checkpoint(out, net, world, metadata)
+    return metadata
+
+
+def _bar(total: int, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit="batch",
+        dynamic_ncols=True,
+        disable=not (enabled and sys.stderr.isatty()),
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.learning.train", description=__doc__.split("\n\n")[0]
+    )
+    defaults = TrainSettings()
+    parser.add_argument("--data", type=Path, required=True, help="data folder of the generator")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint path (.pt)")
+    parser.add_argument("--epochs", type=int, default=defaults.epochs)
+    parser.add_argument("--batch-size", type=int, default=defaults.batch_size)
+    parser.add_argument("--lr", type=float, default=defaults.learning_rate)
+    parser.add_argument("--val-fraction", type=float, default=defaults.val_fraction)
+    parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument("--threads", type=int, default=defaults.threads)
+    parser.add_argument("--max-samples", type=int, default=0, help="cap on training samples")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    try:
+        settings = TrainSettings(
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            learning_rate=args.lr,
+            val_fraction=args.val_fraction,
+            seed=args.seed,
+            threads=args.threads,
+            max_samples=args.max_samples,
+        )
+        metadata = train(args.data, args.out, settings, not args.no_progress)
+    except (ValueError, FileNotFoundError) as err:
+        parser.error(str(err))
+    final = metadata["final"]
+    _log.info(
+        "saved %s: val AUC %.3f, %.0f s", args.out, final["val_auc"], metadata["train_wall_s"]
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,232 @@
+"""LSA-LSP: learned subgoal properties, LSP costs, linear sum assignment (DESIGN.md section 6).
+
+The learned multi-robot baseline of MR-LSP (Khanal and Stein, ICRA 2023, ref); with one
+robot it is the Learning over Subgoals Planner (Stein et al., CoRL 2018).
+
+Each step:
+
+1. Every frontier the team has not seen before (a new cell set of the frontier tracker)
+   is evaluated once by the robot closest to it: its panorama rolled to the subgoal and
+   the subgoal and goal positions (:func:`agents.learning.features.subgoal_inputs`) go
+   through the network, all new subgoals of the step in one batch. A frontier keeps its
+   ``P_S``, ``R_S``, ``R_E`` while its cells are unchanged.
+2. At most 12 subgoals are kept (:func:`agents.lsp.select_subgoals`: drop ``P_S = 0``, the
+   2 with smallest ``d + d_goal`` over the team's closest robot, then by decreasing
+   ``P_S``).
+3. Cost matrix entry ``(i, s)`` = the LSP expected cost of the best ordering of the kept
+   subgoals that begins with ``s``, from robot ``i`` (:func:`agents.lsp.lsp_costs`: one
+   exact search per step for the whole team).
+4. Robots get distinct subgoals by linear sum assignment
+   (:func:`agents.optimistic.assign_distinct`), and the shared navigation layer drives.
+
+The goal, unreachable-frontier and blocking rules are those of every frontier planner
+(:class:`agents.optimistic.FrontierPlanner`). If no subgoal has ``P_S > 0`` the step falls
+back to the optimistic cost ``d_i(s) + d_goal(s)``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
+from agents.lsp import SubgoalProps, lsp_costs, select_subgoals
+from agents.optimistic import AssignmentProblem, FrontierPlanner, assign_distinct
+from agents.protocol import TaskInfo
+from mrlsp_env.maps.world import World
+
+__all__ = ["LSALSPAgent", "SubgoalPropertyCache"]
+
+_ESTIMATORS: dict[str, Any] = {}
+
+
+def _estimator(source: str | os.PathLike[str]) -> Any:
+    """Load (once per process) the estimator of a shipped world name or checkpoint path."""
+    from agents.learning.estimator import SubgoalEstimator
+
+    key = str(source) if str(source) in ("office", "maze") else str(Path(source).resolve())
+    if key not in _ESTIMATORS:
+        _ESTIMATORS[key] = SubgoalEstimator.load(source)
+    return _ESTIMATORS[key]
+
+
+class SubgoalPropertyCache:
+    """``P_S``, ``R_S``, ``R_E`` of frontiers by id, each evaluated once, batched per step.
+
+    Args:
+        estimator: A :class:`~agents.learning.estimator.SubgoalEstimator` (or anything with
+            its ``estimate(images, positions)``).
+        image_shape: ``(height, width)`` of the stored-resolution images fed to it.
+
+    Attributes:
+        evaluated: Frontiers evaluated so far.
+        inference_s: Seconds spent in the network (and input preparation).
+        inference_steps: Steps that evaluated at least one frontier.
+    """
+
+    def __init__(self, estimator: Any, image_shape: tuple[int, int] = IMAGE_SHAPE) -> None:
+        """Start empty."""
+        self.estimator = estimator
+        self.image_shape = image_shape
+        self._props: dict[int, tuple[float, float, float]] = {}
+        self.evaluated = 0
+        self.inference_s = 0.0
+        self.inference_steps = 0
+
+    def props(self, problem: AssignmentProblem) -> SubgoalProps:
+        """Properties of ``problem.frontiers``, evaluating the new ones now."""
+        frontiers = problem.frontiers
+        new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
+        if new:
+            started = time.perf_counter()
+            view = problem.view
+            closest = np.argmin(problem.to_frontier[:, new], axis=0)
+            images, positions, order = [], [], []
+            for robot in sorted({int(r) for r in closest}):
+                mine = [new[j] for j in np.flatnonzero(closest == robot)]
+                points = np.array([frontiers[k].point for k in mine], dtype=np.int64)
+                obs = problem.observations[view.agents[robot]]
+                if "panorama" not in obs:
+                    raise ValueError("LSA-LSP needs the panorama: make the env with camera=True")
+                img, pos = subgoal_inputs(
+                    obs["panorama"], view.positions[robot], points, view.goal_cell, self.image_shape
+                )
+                images.append(img)
+                positions.append(pos)
+                order.extend(mine)
+            prob, success, exploration = self.estimator.estimate(
+                np.concatenate(images), np.concatenate(positions)
+            )
+            for j, k in enumerate(order):
+                self._props[int(frontiers[k].id)] = (
+                    float(prob[j]),
+                    float(success[j]),
+                    float(exploration[j]),
+                )
+            self.evaluated += len(order)
+            self.inference_steps += 1
+            self.inference_s += time.perf_counter() - started
+        values = np.array([self._props[int(f.id)] for f in frontiers], dtype=np.float64)
+        values = values.reshape(len(frontiers), 3)
+        return SubgoalProps(values[:, 0], values[:, 1], values[:, 2])
+
+
+class LSALSPAgent:
+    """Learned LSA baseline (LSP costs + linear sum assignment); LSP with one robot.
+
+    Args:
+        weights: ``"office"``/``"maze"`` (shipped weights), a checkpoint path, or ``None``
+            to use the shipped weights of the task's ``world_kind``.
+        max_subgoals: Most subgoals in the LSP search (ref 12).
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+        estimator: An estimator object to use instead of loading ``weights`` (tests).
+
+    Attributes:
+        last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
+        last_costs: The last step's LSP cost matrix ``[robots, kept subgoals]``.
+    """
+
+    name = "lsa_lsp"
+    uses_true_world = False
+    needs_camera = True
+
+    def __init__(
+        self,
+        weights: str | os.PathLike[str] | None = None,
+        max_subgoals: int = 12,
+        inflation_radius_cells: float = 1.0,
+        estimator: Any = None,
+    ) -> None:
+        """Store the settings; :meth:`reset` loads the weights and starts an episode."""
+        if isinstance(max_subgoals, bool) or not isinstance(max_subgoals, int) or max_subgoals < 1:
+            raise ValueError(f"max_subgoals must be a positive integer, got {max_subgoals!r}")
+        self.weights = weights
+        self.max_subgoals = max_subgoals
+        self.inflation_radius_cells = float(inflation_radius_cells)
+        self._estimator = estimator
+        self._planner: FrontierPlanner | None = None
+        self._cache: SubgoalPropertyCache | None = None
+        self.last_props: dict[int, tuple[float, float, float]] = {}
+        self.last_costs = np.zeros((0, 0))
+
+    def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
+        """Start an episode (the planner is deterministic; ``world`` must be None).
+
+        Raises:
+            ValueError: ``world`` was given, or no weights were named and the task's
+                ``world_kind`` has no shipped weights.
+        """
+        if world is not None:
+            raise ValueError(f"{type(self).__name__} sees only observations; pass world=None")
+        estimator = self._estimator
+        if estimator is None:
+            source = self.weights if self.weights is not None else task.world_kind
+            if source is None:
+                raise ValueError(
+                    "LSALSPAgent needs weights: pass weights='office'/'maze' or a checkpoint "
+                    "path (the task does not say which world it is)"
+                )
+            estimator = _estimator(source)
+        self._cache = SubgoalPropertyCache(estimator)
+        self._planner = FrontierPlanner(task, self._assign, self.inflation_radius_cells)
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """Episode statistics: frontiers evaluated and network time per evaluating step."""
+        cache = self._cache
+        if cache is None:
+            return {}
+        steps = max(cache.inference_steps, 1)
+        return {
+            "subgoals_evaluated": cache.evaluated,
+            "inference_steps": cache.inference_steps,
+            "inference_ms_per_step": 1e3 * cache.inference_s / steps,
+        }
+
+    def act(self, observations: dict[str, dict]) -> dict[str, int]:
+        """Assign robots to subgoals by LSP cost (or drive to the goal once seen)."""
+        if self._planner is None:
+            raise RuntimeError("call reset(task) before act()")
+        return self._planner.act(observations)
+
+    def _assign(self, problem: AssignmentProblem) -> np.ndarray:
+        from mrlsp_env import subgoals
+
+        assert self._cache is not None
+        n, m = problem.to_frontier.shape
+        if m == 0:
+            return np.full(n, -1, dtype=np.int64)
+        props = self._cache.props(problem)
+        self.last_props = {
+            int(f.id): (
+                float(props.prob_feasible[k]),
+                float(props.success_cost[k]),
+                float(props.exploration_cost[k]),
+            )
+            for k, f in enumerate(problem.frontiers)
+        }
+        first = problem.to_frontier.min(axis=0)
+        kept = select_subgoals(
+            props.prob_feasible, first, problem.to_goal, max_subgoals=self.max_subgoals
+        )
+        if kept.size == 0:
+            self.last_costs = np.zeros((n, 0))
+            return assign_distinct(problem.to_frontier + problem.to_goal[None, :])
+        view = problem.view
+        chosen = [problem.frontiers[k] for k in kept]
+        dist = subgoals.subgoal_distances(
+            view.known, view.cells, chosen, view.goal_cell, between_frontiers=True
+        )
+        result = lsp_costs(
+            np.asarray(dist.robot_to_frontier, dtype=np.float64),
+            problem.to_goal[kept],
+            np.asarray(dist.frontier_to_frontier, dtype=np.float64),
+            props.subset(kept),
+        )
+        self.last_costs = result.cost
+        columns = assign_distinct(result.cost)
+        return np.where(columns >= 0, kept[np.maximum(columns, 0)], -1).astype(np.int64)
