@@ -420,6 +420,11 @@ def timing(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     for (world, planner, robots), rs in sorted(groups.items()):
         decision = [r["decision_ms_mean"] for r in rs if r.get("decision_ms_mean") is not None]
         wall = [r["wall_s"] for r in rs if r.get("wall_s") is not None]
+        network = [
+            r["planner_stats"]["inference_ms_per_step"]
+            for r in rs
+            if (r.get("planner_stats") or {}).get("inference_steps")
+        ]
         out.append(
             {
                 "world": world,
@@ -427,6 +432,7 @@ def timing(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                 "robots": robots,
                 "episodes": len(rs),
                 "decision_ms_per_step": float(np.mean(decision)) if decision else None,
+                "network_ms_per_step": float(np.mean(network)) if network else None,
                 "episodes_per_minute_per_worker": 60 * len(wall) / sum(wall)
                 if wall and sum(wall) > 0
                 else None,
@@ -478,6 +484,7 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
             str(t["robots"]),
             str(t["episodes"]),
             "-" if t["decision_ms_per_step"] is None else f"{t['decision_ms_per_step']:.3f}",
+            "-" if t.get("network_ms_per_step") is None else f"{t['network_ms_per_step']:.2f}",
             "-"
             if t["episodes_per_minute_per_worker"] is None
             else f"{t['episodes_per_minute_per_worker']:.1f}",
@@ -485,9 +492,23 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
         for t in info["timing"]
     ]
     lines += _table(
-        ["world", "planner", "robots", "episodes", "planner ms/step", "episodes/min/worker"],
+        [
+            "world",
+            "planner",
+            "robots",
+            "episodes",
+            "planner ms/step",
+            "network ms/evaluating step",
+            "episodes/min/worker",
+        ],
         rows,
     )
+    lines += [
+        "",
+        "Network ms/evaluating step: time of the learned planners' network (all new subgoals"
+        " of a step in one batch, input preparation included), averaged over the steps that"
+        " evaluated at least one subgoal.",
+    ]
     return "\n".join(lines) + "\n"
 
 

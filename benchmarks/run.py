@@ -224,8 +224,9 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
     Returns:
         A JSON-ready record: the key fields, ``success``, ``cost_m`` (``None`` unless
         success), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
-        ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s`` and
-        ``error`` (``None``, or ``type``, ``message`` and ``traceback``).
+        ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s``,
+        ``error`` (``None``, or ``type``, ``message`` and ``traceback``) and, for
+        planners with a ``stats`` mapping (e.g. network time per step), ``planner_stats``.
     """
     started = time.perf_counter()
     record: dict[str, Any] = {
@@ -266,6 +267,9 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
             team_distance_m=float(last["team_distance_m"]),
             distances_m=[float(infos[a]["distance_m"]) for a in agents],
         )
+        stats = getattr(planner, "stats", None)
+        if stats:
+            record["planner_stats"] = {k: float(v) for k, v in dict(stats).items()}
     except Exception as err:  # a failing planner is a result, not the end of the run
         record["error"] = _error(err)
     if record["steps"]:

@@ -18,6 +18,7 @@ import io
 import json
 import os
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -82,6 +83,9 @@ def load_checkpoint(path: str | os.PathLike[str]) -> tuple[SubgoalNet, dict[str,
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
+    if not zipfile.is_zipfile(path):
+        # torch.save writes a zip archive; anything else is damaged or something else.
+        raise CheckpointError(f"{path} is not a readable checkpoint (corrupt or truncated?)")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as err:

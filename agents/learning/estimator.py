@@ -71,12 +71,16 @@ class SubgoalEstimator:
     Args:
         net: A trained network (put in eval mode).
         world: The world it was trained on (informational).
+        threads: torch threads used during :meth:`estimate` (restored afterwards);
+            ``None`` keeps torch's setting. One thread is fastest for the few subgoals of
+            a step, and does not oversubscribe the cores when episodes run in parallel.
     """
 
-    def __init__(self, net: SubgoalNet, world: str | None = None) -> None:
+    def __init__(self, net: SubgoalNet, world: str | None = None, threads: int | None = 1) -> None:
         """Wrap ``net``."""
         self.net = net.eval()
         self.world = world
+        self.threads = threads
 
     @classmethod
     def load(cls, source: str | os.PathLike[str]) -> SubgoalEstimator:
@@ -107,7 +111,14 @@ class SubgoalEstimator:
             return empty, empty.copy(), empty.copy()
         x = images_to_tensor(images, self.net.config.image_shape)
         p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1)
-        with torch.inference_mode():
-            out = self.net(x, p).double().numpy()
+        previous = torch.get_num_threads()
+        if self.threads is not None and self.threads != previous:
+            torch.set_num_threads(self.threads)
+        try:
+            with torch.inference_mode():
+                out = self.net(x, p).double().numpy()
+        finally:
+            if torch.get_num_threads() != previous:
+                torch.set_num_threads(previous)
         prob = 1.0 / (1.0 + np.exp(-out[:, 0]))
         return prob, np.maximum(out[:, 1], 0.0), np.maximum(out[:, 2], 0.0)

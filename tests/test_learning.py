@@ -1,0 +1,279 @@
+"""Learning pipeline: labels, features, network, checkpoints, training, data generation."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from agents.learning import checkpoint, features, generate, labels, model, train
+from agents.learning.estimator import images_to_tensor
+from mrlsp_env import subgoals
+
+SQRT2 = math.sqrt(2.0)
+
+
+# ---- labels on hand-built maps ------------------------------------------------------
+
+
+def _hallway_world() -> tuple[np.ndarray, np.ndarray]:
+    """True map and observed map of a hallway with a dead-end room (see the test below).
+
+    True map (rows 0-6, cols 0-19): hallway row 4 from col 1; from col 11 on the hallway
+    is rows 3-5 wide with a pillar at rows 3-4, col 14; a room rows 1-2, cols 5-9 opens
+    on the hallway through a door at (3, 7). The robot at (4, 1) has seen the hallway up
+    to col 10 and the walls beside it, but neither the door nor the room.
+    """
+    true = np.ones((7, 20), dtype=np.int8)
+    true[4, 1:19] = 0
+    true[3:6, 11:19] = 0
+    true[3:5, 14] = 1
+    true[1:3, 5:10] = 0
+    true[3, 7] = 0
+    known = np.full(true.shape, -1, dtype=np.int8)
+    known[4, 0:11] = true[4, 0:11]
+    known[3, 0:11] = 1
+    known[5, 0:11] = 1
+    known[4, 0] = 1
+    known[3, 7] = -1  # the door is not seen yet
+    return true, known
+
+
+def test_labels_dead_end_room_and_hallway_to_goal():
+    true, known = _hallway_world()
+    frontiers = subgoals.extract_frontiers(known)
+    points = {f.point: f for f in frontiers}
+    assert set(points) == {(3, 7), (4, 11)}
+    goal = (4, 18)
+    robot = (4, 1)
+    dist = subgoals.subgoal_distances(known, [robot], frontiers, goal)
+    got = labels.subgoal_labels(true, known, frontiers, robot, goal, dist.frontier_to_goal)
+    door = [k for k, f in enumerate(frontiers) if f.point == (3, 7)][0]
+    hall = [k for k, f in enumerate(frontiers) if f.point == (4, 11)][0]
+    # The room is a dead end: P_S = 0. The robot reaches the door at 5 + sqrt2 (five
+    # steps along the hallway and one diagonal) and the room's far corners (1, 5) and
+    # (1, 9) two diagonals later: R_E = 2 (max - min) = 2 * 2 sqrt2.
+    assert got.prob_feasible[door] == 0
+    assert got.exploration_cost[door] == pytest.approx(4 * SQRT2, abs=1e-5)
+    assert got.success_cost[door] == 0
+    # The hallway leads to the goal: P_S = 1. Optimistically the goal is 7 cells straight
+    # ahead; the pillar forces 3 + sqrt2 + sqrt2 + 2, so R_S = 2 sqrt2 - 2.
+    assert dist.frontier_to_goal[hall] == pytest.approx(7.0)
+    assert got.prob_feasible[hall] == 1
+    assert got.success_cost[hall] == pytest.approx(2 * SQRT2 - 2, abs=1e-5)
+    # One positive and one negative: both classes weigh n / (2 n_class) = 1.
+    assert got.positive_weight[hall] == 1 and got.negative_weight[hall] == 0
+    assert got.negative_weight[door] == 1 and got.positive_weight[door] == 0
+
+
+def test_labels_class_weights_balance_each_step():
+    true, known = _hallway_world()
+    # A second dead end: open a closet below the hallway at (5, 3), unseen.
+    true[5, 3] = 0
+    known[5, 3] = -1
+    frontiers = subgoals.extract_frontiers(known)
+    dist = subgoals.subgoal_distances(known, [(4, 1)], frontiers, (4, 18))
+    got = labels.subgoal_labels(true, known, frontiers, (4, 1), (4, 18), dist.frontier_to_goal)
+    assert sorted(got.prob_feasible.tolist()) == [0, 0, 1]
+    pos = got.prob_feasible == 1
+    assert got.positive_weight[pos] == pytest.approx(3 / 2)
+    assert got.negative_weight[~pos] == pytest.approx(3 / 4)
+    # Weighted classes carry equal total weight.
+    assert got.positive_weight.sum() == pytest.approx(got.negative_weight.sum())
+
+
+def test_labels_reject_mismatched_inputs():
+    true, known = _hallway_world()
+    frontiers = subgoals.extract_frontiers(known)
+    with pytest.raises(ValueError, match="frontier_to_goal"):
+        labels.subgoal_labels(true, known, frontiers, (4, 1), (4, 18), [1.0])
+    with pytest.raises(ValueError, match="shape"):
+        labels.subgoal_labels(true[:, :5], known, frontiers, (4, 1), (4, 18), [1.0, 2.0])
+
+
+# ---- features -----------------------------------------------------------------------
+
+
+def test_subgoal_inputs_roll_the_subgoal_to_the_centre_column():
+    width = 512
+    panorama = np.zeros((8, width, 3), dtype=np.uint8)
+    panorama[:, :, 0] = (np.arange(width) % 256)[None, :]
+    panorama[:, :, 1] = (np.arange(width) // 256)[None, :]
+    robot = np.array([50.0, 50.0])
+    # Subgoal straight "down" the rows: bearing atan2(+rows, 0) = pi / 2 -> column 127.5.
+    images, positions = features.subgoal_inputs(
+        panorama, robot, [(80, 50)], (50, 90), image_shape=(8, width)
+    )
+    centre = images[0, 0, width // 2]
+    column = int(centre[0]) + 256 * int(centre[1])
+    assert column in (127, 128)
+    # Rolled frame: subgoal at (30 cells, ~0); the goal 40 cells along +col is 90 degrees
+    # clockwise of the subgoal direction, i.e. at (0, -40) (y is counter-clockwise).
+    sx, sy, gx, gy = positions[0] * features.POSITION_SCALE_CELLS
+    assert sx == pytest.approx(30.0, abs=0.2) and abs(sy) < 0.2
+    assert gx == pytest.approx(0.0, abs=0.3) and gy == pytest.approx(-40.0, abs=0.3)
+
+
+def test_subgoal_inputs_shrink_by_area_and_check_input():
+    panorama = np.full((128, 512, 3), 200, dtype=np.uint8)
+    images, positions = features.subgoal_inputs(panorama, (0.0, 0.0), [(1, 1), (2, 0)], (5, 5))
+    assert images.shape == (2, *features.IMAGE_SHAPE, 3) and positions.shape == (2, 4)
+    assert (images == 200).all()
+    with pytest.raises(ValueError, match="panorama"):
+        features.subgoal_inputs(panorama[..., 0], (0.0, 0.0), [(1, 1)], (5, 5))
+
+
+def test_images_to_tensor_is_area_averaging():
+    rng = np.random.default_rng(0)
+    images = rng.integers(0, 256, size=(3, 32, 128, 3), dtype=np.uint8)
+    x = images_to_tensor(images, (16, 64))
+    expected = images.astype(np.float64).reshape(3, 16, 2, 64, 2, 3).mean(axis=(2, 4)) / 255.0
+    np.testing.assert_allclose(x.permute(0, 2, 3, 1).numpy(), expected, atol=1e-6)
+    with pytest.raises(ValueError, match="integer factor"):
+        images_to_tensor(images[:, :30], (16, 64))
+
+
+# ---- network and checkpoints --------------------------------------------------------
+
+
+def test_net_shapes_and_loss_terms():
+    net = model.SubgoalNet(model.NetConfig())
+    out = net(torch.zeros(4, 3, 16, 64), torch.zeros(4, 4))
+    assert out.shape == (4, 3)
+    # Loss terms by hand: logit 0 -> log 2 per sample in the cross-entropy.
+    output = torch.tensor([[0.0, 110.0, 0.0], [0.0, 0.0, 400.0]])
+    loss = model.subgoal_loss(
+        output,
+        prob_feasible=torch.tensor([1.0, 0.0]),
+        success_cost=torch.tensor([10.0, 0.0]),
+        exploration_cost=torch.tensor([0.0, 0.0]),
+        positive_weight=torch.tensor([2.0, 0.0]),
+        negative_weight=torch.tensor([0.0, 0.5]),
+    )
+    expected = (2 * math.log(2) + 1.0 + 0.5 * math.log(2) + 0.5 * 4.0) / 2
+    assert float(loss) == pytest.approx(expected, rel=1e-6)
+    with pytest.raises(ValueError, match="divisible"):
+        model.NetConfig(image_shape=(16, 60))
+    with pytest.raises(ValueError, match="unknown NetConfig"):
+        model.NetConfig.from_dict({"colour": 3})
+
+
+def _saved(tmp_path, config: model.NetConfig | None = None):
+    torch.manual_seed(0)
+    net = model.SubgoalNet(config or model.NetConfig(late_channels=(8, 8, 8), hidden=(8,)))
+    path = tmp_path / "net.pt"
+    checkpoint.save_checkpoint(path, net, "office", {"note": "test"})
+    return net, path
+
+
+def test_checkpoint_round_trip_is_weights_only(tmp_path):
+    net, path = _saved(tmp_path)
+    payload = torch.load(path, weights_only=True)
+    assert payload["format"] == "mrlsp-subgoalnet" and len(payload["sha256"]) == 64
+    loaded, info = checkpoint.load_checkpoint(path)
+    assert info["world"] == "office" and info["metadata"] == {"note": "test"}
+    x, p = torch.rand(2, 3, 16, 64), torch.rand(2, 4)
+    net.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(x, p), net(x, p))
+
+
+def test_checkpoint_refuses_corrupt_truncated_tampered_and_pickled(tmp_path):
+    _, path = _saved(tmp_path)
+    data = path.read_bytes()
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(data[: len(data) // 2])
+    with pytest.raises(checkpoint.CheckpointError, match="corrupt or truncated"):
+        checkpoint.load_checkpoint(truncated)
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"not a checkpoint at all" * 10)
+    with pytest.raises(checkpoint.CheckpointError, match="corrupt or truncated"):
+        checkpoint.load_checkpoint(garbage)
+    # Weights changed after saving: the checksum catches it.
+    payload = torch.load(path, weights_only=True)
+    first = sorted(payload["state_dict"])[0]
+    payload["state_dict"][first] = payload["state_dict"][first] + 1.0
+    tampered = tmp_path / "tampered.pt"
+    torch.save(payload, tampered)
+    with pytest.raises(checkpoint.CheckpointError, match="checksum"):
+        checkpoint.load_checkpoint(tampered)
+    # A file that needs pickled objects is refused, and nothing in it runs.
+    pickled = tmp_path / "pickled.pt"
+    buffer = io.BytesIO()
+    torch.save({"format": "mrlsp-subgoalnet", "thing": _Pickled()}, buffer)
+    pickled.write_bytes(buffer.getvalue())
+    with pytest.raises(checkpoint.CheckpointError, match="weights-only"):
+        checkpoint.load_checkpoint(pickled)
+    with pytest.raises(FileNotFoundError):
+        checkpoint.load_checkpoint(tmp_path / "missing.pt")
+
+
+class _Pickled:
+    """An object torch.load(weights_only=True) must refuse."""
+
+    def __reduce__(self):
+        return (print, ("this must never run",))
+
+
+def test_checkpoint_refuses_another_architecture(tmp_path):
+    _, path = _saved(tmp_path)
+    payload = torch.load(path, weights_only=True)
+    # Claim a wider network than the weights hold (checksum still valid).
+    config = json.loads(payload["net_config"])
+    config["hidden"] = [16]
+    payload["net_config"] = json.dumps(config)
+    wrong = tmp_path / "wrong.pt"
+    torch.save(payload, wrong)
+    with pytest.raises(checkpoint.CheckpointError, match="do not fit"):
+        checkpoint.load_checkpoint(wrong)
+    payload["format"] = "something-else"
+    torch.save(payload, wrong)
+    with pytest.raises(checkpoint.CheckpointError, match="not a mrlsp-subgoalnet"):
+        checkpoint.load_checkpoint(wrong)
+
+
+# ---- training helpers ---------------------------------------------------------------
+
+
+def test_roc_auc_matches_pair_counting():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        n = int(rng.integers(2, 40))
+        y = rng.integers(0, 2, n).astype(bool)
+        s = rng.integers(0, 5, n).astype(float)  # many ties
+        if y.all() or (~y).all():
+            assert math.isnan(train.roc_auc(y, s))
+            continue
+        pos, neg = s[y], s[~y]
+        pairs = (pos[:, None] > neg[None, :]).sum() + 0.5 * (pos[:, None] == neg[None, :]).sum()
+        assert train.roc_auc(y, s) == pytest.approx(pairs / (len(pos) * len(neg)))
+
+
+def test_split_by_map_is_disjoint_and_seeded():
+    seeds = list(range(1000, 1050))
+    tr, va = train.split_maps(seeds, 0.1, seed=3)
+    assert len(va) == 5 and not set(tr) & set(va) and sorted(tr + va) == seeds
+    assert train.split_maps(seeds, 0.1, seed=3) == (tr, va)
+    assert train.split_maps(seeds, 0.1, seed=4) != (tr, va)
+    with pytest.raises(ValueError, match="at least 2 maps"):
+        train.split_maps([1000], 0.1, 0)
+
+
+# ---- data generation ----------------------------------------------------------------
+
+
+def test_generator_refuses_test_seeds_and_other_settings(tmp_path):
+    small = generate.GenerateSettings(world="office", small=True, max_cycles=60)
+    with pytest.raises(ValueError, match="test maps"):
+        generate.generate(small, [1000, 2005], tmp_path, workers=0, progress=False)
+    generate.generate(small, [1000], tmp_path, workers=0, progress=False)
+    other = generate.GenerateSettings(world="office", small=True, max_cycles=61)
+    before = (tmp_path / "manifest.json").read_bytes()
+    with pytest.raises(ValueError, match="other settings"):
+        generate.generate(other, [1001], tmp_path, workers=0, progress=False)
+    assert (tmp_path / "manifest.json").read_bytes() == before
+    assert not generate.shard_path(tmp_path, 1001).exists()
