@@ -13,6 +13,7 @@ pub mod frontier;
 pub mod grid;
 pub mod laser;
 pub mod lsp;
+pub mod mrlsp;
 pub mod motion;
 pub mod raycast;
 
