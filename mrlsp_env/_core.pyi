@@ -148,3 +148,33 @@ def lsp_costs(
     prob_cutoff: float,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]:
     """Costs ``float64[n, m]``, tails ``float64[m]``, best orderings ``int64[n, m]`` (-1 pad)."""
+
+def mrlsp_plan(
+    prob_feasible: npt.NDArray[np.float64],
+    success_cost: npt.NDArray[np.float64],
+    exploration_cost: npt.NDArray[np.float64],
+    frontier_to_goal: npt.NDArray[np.float64],
+    frontier_to_frontier: npt.NDArray[np.float64],
+    robot_to_frontier: npt.NDArray[np.float64],
+    samples: int,
+    exploration: float,
+    seed: int,
+) -> tuple[
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    int,
+    int,
+]:
+    """PO-UCT: action ``int64[n]``, root actions ``int64[A, n]``, visits, means, nodes, bytes."""
+
+def mrlsp_exact(
+    prob_feasible: npt.NDArray[np.float64],
+    success_cost: npt.NDArray[np.float64],
+    exploration_cost: npt.NDArray[np.float64],
+    frontier_to_goal: npt.NDArray[np.float64],
+    frontier_to_frontier: npt.NDArray[np.float64],
+    robot_to_frontier: npt.NDArray[np.float64],
+) -> tuple[float, npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Exact MR-LSP: optimal cost, root actions ``int64[A, n]`` (-1: idle), their values."""

@@ -15,6 +15,7 @@ use mrlsp_core::grid::{self, DistanceWorkspace, Shape};
 use mrlsp_core::laser;
 use mrlsp_core::lsp::{self, SubgoalProps};
 use mrlsp_core::motion::{self, Moves};
+use mrlsp_core::mrlsp::{self, RootAction};
 use mrlsp_core::raycast;
 use mrlsp_core::CoreError;
 use pyo3::buffer::{Element, PyBuffer};
@@ -655,6 +656,90 @@ fn lsp_costs<'py>(
     ))
 }
 
+// ---------------------------------------------------------------------------------
+// MR-LSP model, exact evaluator and PO-UCT (`agents.mrlsp_search`).
+
+/// The MR-LSP model of one planning call from its arrays.
+fn read_mrlsp_model(
+    py: Python<'_>,
+    props: (&PyAny, &PyAny, &PyAny, &PyAny),
+    frontier_to_frontier: &PyAny,
+    robot_to_frontier: &PyAny,
+) -> PyResult<mrlsp::Model> {
+    let props = PropArrays::read(py, props.0, props.1, props.2, props.3)?;
+    let m = props.prob_feasible.len();
+    let (between, _) = read_matrix(py, "frontier_to_frontier", frontier_to_frontier, m, true)?;
+    let (robots, n) = read_matrix(py, "robot_to_frontier", robot_to_frontier, m, false)?;
+    run(py, || mrlsp::Model::new(props.props(), &between, &robots, n))
+}
+
+/// Root actions as `int64[A, n]` (-1: idle), visits `int64[A]` and values `float64[A]`.
+fn root_arrays<'py>(py: Python<'py>, root: &[RootAction], n: usize) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
+    let actions: Vec<i64> = root.iter().flat_map(|r| r.action.iter().map(|&f| code_to_i64(f))).collect();
+    let visits: Vec<i64> = root.iter().map(|r| r.visits as i64).collect();
+    let values: Vec<f64> = root.iter().map(|r| r.value).collect();
+    Ok((
+        new_array(py, &actions, &[root.len(), n], "int64")?,
+        new_array(py, &visits, &[root.len()], "int64")?,
+        new_array(py, &values, &[root.len()], "float64")?,
+    ))
+}
+
+fn code_to_i64(f: u8) -> i64 {
+    if f == mrlsp::IDLE {
+        -1
+    } else {
+        i64::from(f)
+    }
+}
+
+/// mrlsp_plan(prob_feasible, success_cost, exploration_cost, frontier_to_goal,
+/// frontier_to_frontier, robot_to_frontier, samples, exploration, seed) -> (int64[n] action,
+/// int64[A, n] root actions, int64[A] visits, float64[A] mean values, nodes, tree bytes).
+#[pyfunction]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn mrlsp_plan<'py>(
+    py: Python<'py>,
+    prob_feasible: &PyAny,
+    success_cost: &PyAny,
+    exploration_cost: &PyAny,
+    frontier_to_goal: &PyAny,
+    frontier_to_frontier: &PyAny,
+    robot_to_frontier: &PyAny,
+    samples: usize,
+    exploration: f64,
+    seed: u64,
+) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny, &'py PyAny, usize, usize)> {
+    let props = (prob_feasible, success_cost, exploration_cost, frontier_to_goal);
+    let model = read_mrlsp_model(py, props, frontier_to_frontier, robot_to_frontier)?;
+    let n = model.num_robots();
+    let plan = run(py, || model.plan(samples, exploration, seed))?;
+    let action: Vec<i64> = plan.action.iter().map(|&f| code_to_i64(f)).collect();
+    let (actions, visits, values) = root_arrays(py, &plan.root, n)?;
+    Ok((new_array(py, &action, &[n], "int64")?, actions, visits, values, plan.nodes, plan.tree_bytes))
+}
+
+/// mrlsp_exact(prob_feasible, success_cost, exploration_cost, frontier_to_goal,
+/// frontier_to_frontier, robot_to_frontier) -> (optimal cost, int64[A, n] root actions,
+/// float64[A] values).
+#[pyfunction]
+fn mrlsp_exact<'py>(
+    py: Python<'py>,
+    prob_feasible: &PyAny,
+    success_cost: &PyAny,
+    exploration_cost: &PyAny,
+    frontier_to_goal: &PyAny,
+    frontier_to_frontier: &PyAny,
+    robot_to_frontier: &PyAny,
+) -> PyResult<(f64, &'py PyAny, &'py PyAny)> {
+    let props = (prob_feasible, success_cost, exploration_cost, frontier_to_goal);
+    let model = read_mrlsp_model(py, props, frontier_to_frontier, robot_to_frontier)?;
+    let n = model.num_robots();
+    let exact = run(py, || model.exact())?;
+    let (actions, _, values) = root_arrays(py, &exact.root, n)?;
+    Ok((exact.cost, actions, values))
+}
+
 /// Private Rust core of mrlsp_env; use the public wrappers in ``mrlsp_env.grid``.
 #[pymodule]
 fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
@@ -675,5 +760,7 @@ fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(subgoal_distances, m)?)?;
     m.add_function(wrap_pyfunction!(lsp_ordering_cost, m)?)?;
     m.add_function(wrap_pyfunction!(lsp_costs, m)?)?;
+    m.add_function(wrap_pyfunction!(mrlsp_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(mrlsp_exact, m)?)?;
     Ok(())
 }
