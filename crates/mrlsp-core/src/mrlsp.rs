@@ -488,6 +488,8 @@ impl Model {
         }
         let root_codes = self.root_actions()?;
         let mut tree = Tree::new(self, samples, exploration, seed);
+        // The root is expanded at once, so that every sample goes through a root action.
+        tree.nodes[0].visits = 1;
         if self.root.open != 0 && !root_codes.is_empty() {
             for _ in 0..samples {
                 tree.sample();
