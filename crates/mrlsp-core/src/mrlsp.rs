@@ -313,8 +313,12 @@ impl Model {
         let (cap, cover) = if k >= active { (1, 0) } else { ((active + k - 1) / k, cand) };
         let mut enumerator =
             Enumerator { n: self.n, choices, kept: [false; MAX_ROBOTS], cap, cover, used: [0; MAX_SUBGOALS], out };
-        for (i, kept) in enumerator.kept.iter_mut().enumerate().take(self.n) {
-            *kept = s.sub[i] != NO_SUB && cand & (1 << s.sub[i]) != 0;
+        // Kept robots count first, so that no free robot takes a kept subgoal (any robot).
+        for i in 0..self.n {
+            if s.sub[i] != NO_SUB && cand & (1 << s.sub[i]) != 0 {
+                enumerator.kept[i] = true;
+                enumerator.used[s.sub[i] as usize] += 1;
+            }
         }
         enumerator.visit(0, 0);
         if enumerator.out.len() == start {
@@ -580,8 +584,13 @@ impl Enumerator<'_> {
             self.visit(robot + 1, code | (IDLE as u32) << (4 * robot));
             return;
         }
+        if self.kept[robot] {
+            let f = self.choices[robot].trailing_zeros();
+            self.visit(robot + 1, code | f << (4 * robot));
+            return;
+        }
         for f in bits(self.choices[robot]) {
-            if self.used[f] >= self.cap && !self.kept[robot] {
+            if self.used[f] >= self.cap {
                 continue;
             }
             self.used[f] += 1;
@@ -983,6 +992,28 @@ mod tests {
             assert!(chosen <= exact.cost * 1.02 + 1e-9, "m={m} n={n}: {chosen} vs {}", exact.cost);
             let best = plan.root.iter().max_by_key(|r| r.visits).unwrap();
             assert!((best.value - value_of(&exact, &best.action)).abs() <= 0.03 * exact.cost, "{best:?} {exact:?}");
+        }
+    }
+
+    #[test]
+    fn every_robot_with_progress_keeps_its_subgoal() {
+        let mut rng = Lcg(3);
+        let model = random_instance(&mut rng, 5, 3).model();
+        let mut s = model.root;
+        // Robots 0 and 2 are beyond open subgoals 3 and 1; robot 1 is beyond failed 4.
+        s.open = 0b01111;
+        for (i, g) in [(0, 3usize), (1, 4), (2, 1)] {
+            s.sub[i] = g as u8;
+            s.prog[i] = 2.0;
+            s.dist[i] = model.between[g];
+        }
+        let mut codes = Vec::new();
+        model.actions(&s, &mut codes);
+        // Robot 1 takes any of the 2 open subgoals left: 0 or 2.
+        assert_eq!(codes.len(), 2);
+        for code in codes {
+            assert_eq!((action_of(code, 0), action_of(code, 2)), (3, 1));
+            assert!([0, 2].contains(&action_of(code, 1)));
         }
     }
 
