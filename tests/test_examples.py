@@ -25,3 +25,26 @@ def test_generate_worlds_example(tmp_path):
     )
     assert "office" in result.stdout and "maze" in result.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == ["maze_1000.png", "office_1000.png"]
+
+
+def test_subgoal_properties_example(tmp_path):
+    out = tmp_path / "subgoals.png"
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "subgoal_properties.py"),
+            "--small",
+            "--seed",
+            "1000",
+            "--steps",
+            "5",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    assert "subgoals; saved" in result.stdout and "P_S" in result.stdout
+    assert out.stat().st_size > 10_000

@@ -70,6 +70,27 @@ def test_labels_dead_end_room_and_hallway_to_goal():
     assert got.negative_weight[door] == 1 and got.positive_weight[door] == 0
 
 
+def test_labels_frontier_whose_point_is_a_wall_cell():
+    # A 5-wide hallway (rows 2-6) seen up to col 10; a pillar fills rows 3-5, cols 11-12.
+    # The frontier across the hallway end is col 11, rows 1-7; its point (4, 11) is a
+    # pillar cell, but its cells (2, 11) and (6, 11) are free and lead to the goal.
+    true = np.ones((9, 20), dtype=np.int8)
+    true[2:7, 1:19] = 0
+    true[3:6, 11:13] = 1
+    known = np.full(true.shape, -1, dtype=np.int8)
+    known[1:8, 0:11] = true[1:8, 0:11]
+    frontiers = subgoals.extract_frontiers(known)
+    assert [f.point for f in frontiers] == [(4, 11)]
+    goal, robot = (4, 18), (4, 2)
+    dist = subgoals.subgoal_distances(known, [robot], frontiers, goal)
+    got = labels.subgoal_labels(true, known, frontiers, robot, goal, dist.frontier_to_goal)
+    assert got.prob_feasible[0] == 1
+    # Goal -> (2, 11): two diagonals and five side steps; then 2 along the frontier to its
+    # point; minus the optimistic 7 straight through the unknown pillar.
+    assert dist.frontier_to_goal[0] == pytest.approx(7.0)
+    assert got.success_cost[0] == pytest.approx(2 * SQRT2, abs=1e-5)
+
+
 def test_labels_class_weights_balance_each_step():
     true, known = _hallway_world()
     # A second dead end: open a closet below the hallway at (5, 3), unseen.
@@ -277,3 +298,40 @@ def test_generator_refuses_test_seeds_and_other_settings(tmp_path):
         generate.generate(other, [1001], tmp_path, workers=0, progress=False)
     assert (tmp_path / "manifest.json").read_bytes() == before
     assert not generate.shard_path(tmp_path, 1001).exists()
+
+
+# ---- shipped weights ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("world", ["office", "maze"])
+def test_shipped_weights_load_weights_only_and_meet_the_validation_target(world):
+    from agents.learning.estimator import SubgoalEstimator, shipped_weights
+
+    path = shipped_weights(world)
+    assert path.stat().st_size < 20e6
+    torch.load(path, weights_only=True)
+    net, info = checkpoint.load_checkpoint(path)
+    meta = info["metadata"]
+    assert info["world"] == world == meta["world"]
+    # Trained on training maps only, validated on held-out maps.
+    lo, hi = meta["data"]["seed_range"]
+    assert 2099 < lo or hi < 2000
+    assert not set(meta["split"]["val_maps"]) & set(range(2000, 2100))
+    assert meta["final"]["val_auc"] >= 0.85
+    estimator = SubgoalEstimator.load(world)
+    panorama = np.zeros((128, 512, 3), dtype=np.uint8)
+    images, positions = features.subgoal_inputs(panorama, (10.0, 10.0), [(20, 20)], (50, 50))
+    prob, success, exploration = estimator.estimate(images, positions)
+    assert 0 <= prob[0] <= 1 and success[0] >= 0 and exploration[0] >= 0
+
+
+def test_model_card_matches_the_shipped_weights():
+    from agents.learning.card import model_card
+    from agents.learning.estimator import WEIGHTS_DIR
+
+    card = (WEIGHTS_DIR / "README.md").read_text(encoding="utf-8")
+    generated = model_card()
+    # The card on disk is the generated one (plus optional notes appended after it).
+    sections = [line for line in generated.splitlines() if line.startswith("| ")]
+    for line in sections:
+        assert line in card

@@ -4,11 +4,13 @@ For a frontier ``s`` of the team's observed map, with the true map at hand (ref,
 the Learning over Subgoals Planner of Stein et al., CoRL 2018):
 
 - ``prob_feasible`` (``P_S``) is 1 when the goal can be reached from the frontier through
-  cells that are free in the true map and still unknown in the observed map (the path may
-  leave the frontier's point whatever that cell holds), else 0;
-- ``success_cost`` (``R_S``, positives only) is that distance minus the optimistic
-  frontier-to-goal distance through all unknown space (``d_goal``, what the planners
-  already add), so ``R_S >= 0`` is the extra cost the optimistic assumption misses;
+  cells that are free in the true map and still unknown in the observed map, else 0. The
+  path may end at any of the frontier's cells that is free in the true map: a frontier's
+  point (where distances are measured) is often a wall cell behind the scanned edge;
+- ``success_cost`` (``R_S``, positives only) is that distance, plus the octile distance
+  along the frontier from the cell where the path enters it to its point, minus the
+  optimistic frontier-to-goal distance through all unknown space (``d_goal``, what the
+  planners already add), clipped at 0: the extra cost the optimistic assumption misses;
 - ``exploration_cost`` (``R_E``, negatives only) is twice the spread (max - min) of the
   robot's true-map distance over the frontier's unknown region: the cells free in the true
   map and unknown in the observed map that are 8-connected to the frontier's cells. The
@@ -37,6 +39,7 @@ from mrlsp_env.subgoals import Frontier
 __all__ = ["SubgoalLabels", "subgoal_labels"]
 
 UNKNOWN = -1
+SQRT2 = 2.0**0.5
 
 
 @dataclass(frozen=True)
@@ -100,11 +103,18 @@ def subgoal_labels(
     if m == 0:
         return SubgoalLabels(empty, empty, empty, empty, empty)
     hidden = (occupancy == FREE) & (known == UNKNOWN)
-    points = np.array([f.point for f in frontiers], dtype=np.int64)
-    through = hidden.copy()
-    through[points[:, 0], points[:, 1]] = True
     goal = np.array([tuple(int(v) for v in goal_cell)], dtype=np.int64)
-    true_to_goal = grid.distance_field(through, goal)[points[:, 0], points[:, 1]]
+    from_goal = grid.distance_field(hidden, goal)
+    true_to_goal = np.full(m, np.inf)
+    for k, frontier in enumerate(frontiers):
+        cells = np.asarray(frontier.cells)
+        reach = from_goal[cells[:, 0], cells[:, 1]]
+        finite = np.isfinite(reach)
+        if finite.any():
+            # Enter the frontier at its cheapest hidden cell, then along it to its point.
+            step = np.abs(cells[finite] - np.asarray(frontier.point)[None, :])
+            octile = step.max(axis=1) + (SQRT2 - 1.0) * step.min(axis=1)
+            true_to_goal[k] = float((reach[finite] + octile).min())
     feasible = np.isfinite(true_to_goal)
     with np.errstate(invalid="ignore"):
         extra = true_to_goal - to_goal
