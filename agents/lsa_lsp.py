@@ -26,8 +26,10 @@ back to the optimistic cost ``d_i(s) + d_goal(s)``.
 
 from __future__ import annotations
 
+import abc
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +41,7 @@ from agents.optimistic import AssignmentProblem, FrontierPlanner, assign_distinc
 from agents.protocol import TaskInfo
 from mrlsp_env.maps.world import World
 
-__all__ = ["LSALSPAgent", "SubgoalPropertyCache"]
+__all__ = ["LSALSPAgent", "LSPStep", "LearnedFrontierAgent", "SubgoalPropertyCache"]
 
 _ESTIMATORS: dict[str, Any] = {}
 
@@ -115,8 +117,33 @@ class SubgoalPropertyCache:
         return SubgoalProps(values[:, 0], values[:, 1], values[:, 2])
 
 
-class LSALSPAgent:
-    """Learned LSA baseline (LSP costs + linear sum assignment); LSP with one robot.
+@dataclass(frozen=True)
+class LSPStep:
+    """One step's LSP search over the kept subgoals (shared by LSA-LSP and MR-LSP).
+
+    Attributes:
+        kept: ``int64[k]`` indices of the kept subgoals in the problem's frontier list.
+        props: Properties of the kept subgoals.
+        to_frontier: ``float64[n, k]`` robot -> kept subgoal distances [cells].
+        to_goal: ``float64[k]`` kept subgoal -> goal distances [cells].
+        between: ``float64[k, k]`` distances between kept subgoals [cells].
+        cost: ``float64[n, k]`` LSP expected cost of the best ordering from robot ``i``
+            that begins with kept subgoal ``s``.
+    """
+
+    kept: np.ndarray
+    props: SubgoalProps
+    to_frontier: np.ndarray
+    to_goal: np.ndarray
+    between: np.ndarray
+    cost: np.ndarray
+
+
+class LearnedFrontierAgent(abc.ABC):
+    """What the learned planners share: weights, property cache, LSP step, driving.
+
+    Subclasses set ``name`` and implement ``_choose(problem, step) -> int64[n]`` (the
+    kept-subgoal column of each robot, -1 for none).
 
     Args:
         weights: ``"office"``/``"maze"`` (shipped weights), a checkpoint path, or ``None``
@@ -128,9 +155,10 @@ class LSALSPAgent:
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
         last_costs: The last step's LSP cost matrix ``[robots, kept subgoals]``.
+        last_kept_ids: Frontier ids of its columns.
     """
 
-    name = "lsa_lsp"
+    name = "learned"
     uses_true_world = False
     needs_camera = True
 
@@ -150,11 +178,14 @@ class LSALSPAgent:
         self._estimator = estimator
         self._planner: FrontierPlanner | None = None
         self._cache: SubgoalPropertyCache | None = None
+        self._seed = 0
+        self._steps = 0
         self.last_props: dict[int, tuple[float, float, float]] = {}
         self.last_costs = np.zeros((0, 0))
+        self.last_kept_ids: list[int] = []
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
-        """Start an episode (the planner is deterministic; ``world`` must be None).
+        """Start an episode (``world`` must be None: the planner sees only observations).
 
         Raises:
             ValueError: ``world`` was given, or no weights were named and the task's
@@ -167,12 +198,19 @@ class LSALSPAgent:
             source = self.weights if self.weights is not None else task.world_kind
             if source is None:
                 raise ValueError(
-                    "LSALSPAgent needs weights: pass weights='office'/'maze' or a checkpoint "
-                    "path (the task does not say which world it is)"
+                    f"{type(self).__name__} needs weights: pass weights='office'/'maze' or a "
+                    "checkpoint path (the task does not say which world it is)"
                 )
             estimator = _estimator(source)
         self._cache = SubgoalPropertyCache(estimator)
         self._planner = FrontierPlanner(task, self._assign, self.inflation_radius_cells)
+        self._seed = 0 if seed is None else int(seed)
+        self._steps = 0
+
+    @property
+    def last_assignment(self) -> dict[str, int | None]:
+        """``{agent: frontier id}`` chosen by the last :meth:`act` (``None``: the goal)."""
+        return {} if self._planner is None else dict(self._planner.last_assignment)
 
     @property
     def stats(self) -> dict[str, float]:
@@ -188,18 +226,36 @@ class LSALSPAgent:
         }
 
     def act(self, observations: dict[str, dict]) -> dict[str, int]:
-        """Assign robots to subgoals by LSP cost (or drive to the goal once seen)."""
+        """Assign robots to subgoals (or drive to the goal once seen) and move them."""
         if self._planner is None:
             raise RuntimeError("call reset(task) before act()")
-        return self._planner.act(observations)
+        actions = self._planner.act(observations)
+        self._steps += 1
+        return actions
 
     def _assign(self, problem: AssignmentProblem) -> np.ndarray:
-        from mrlsp_env import subgoals
-
-        assert self._cache is not None
         n, m = problem.to_frontier.shape
         if m == 0:
             return np.full(n, -1, dtype=np.int64)
+        step = self._lsp_step(problem)
+        if step is None:
+            self.last_costs = np.zeros((n, 0))
+            self.last_kept_ids = []
+            return assign_distinct(problem.to_frontier + problem.to_goal[None, :])
+        self.last_costs = step.cost
+        self.last_kept_ids = [int(problem.frontiers[k].id) for k in step.kept]
+        columns = self._choose(problem, step)
+        return np.where(columns >= 0, step.kept[np.maximum(columns, 0)], -1).astype(np.int64)
+
+    @abc.abstractmethod
+    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
+        """The kept-subgoal column of each robot (-1: none)."""
+
+    def _lsp_step(self, problem: AssignmentProblem) -> LSPStep | None:
+        """Properties, the 12-subgoal selection and the team's LSP costs; None if no P_S > 0."""
+        from mrlsp_env import subgoals
+
+        assert self._cache is not None
         props = self._cache.props(problem)
         self.last_props = {
             int(f.id): (
@@ -214,19 +270,27 @@ class LSALSPAgent:
             props.prob_feasible, first, problem.to_goal, max_subgoals=self.max_subgoals
         )
         if kept.size == 0:
-            self.last_costs = np.zeros((n, 0))
-            return assign_distinct(problem.to_frontier + problem.to_goal[None, :])
+            return None
         view = problem.view
         chosen = [problem.frontiers[k] for k in kept]
         dist = subgoals.subgoal_distances(
             view.known, view.cells, chosen, view.goal_cell, between_frontiers=True
         )
-        result = lsp_costs(
-            np.asarray(dist.robot_to_frontier, dtype=np.float64),
-            problem.to_goal[kept],
-            np.asarray(dist.frontier_to_frontier, dtype=np.float64),
-            props.subset(kept),
-        )
-        self.last_costs = result.cost
-        columns = assign_distinct(result.cost)
-        return np.where(columns >= 0, kept[np.maximum(columns, 0)], -1).astype(np.int64)
+        to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
+        between = np.asarray(dist.frontier_to_frontier, dtype=np.float64)
+        kept_props = props.subset(kept)
+        to_goal = problem.to_goal[kept]
+        result = lsp_costs(to_frontier, to_goal, between, kept_props)
+        return LSPStep(kept, kept_props, to_frontier, to_goal, between, result.cost)
+
+
+class LSALSPAgent(LearnedFrontierAgent):
+    """Learned LSA baseline (LSP costs + linear sum assignment); LSP with one robot.
+
+    See the module docstring; the arguments are those of :class:`LearnedFrontierAgent`.
+    """
+
+    name = "lsa_lsp"
+
+    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
+        return assign_distinct(step.cost)

@@ -13,6 +13,7 @@ from typing import Any
 
 from agents.known_map import KnownMapAgent
 from agents.lsa_lsp import LSALSPAgent
+from agents.mrlsp import MRLSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
@@ -25,6 +26,7 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "optimistic": OptimisticAgent,
     "nearest_frontier": NearestFrontierAgent,
     "lsa_lsp": LSALSPAgent,
+    "mrlsp": MRLSPAgent,
 }
 
 

@@ -1,0 +1,136 @@
+"""MR-LSP: the multi-robot Learning over Subgoals Planner (Khanal and Stein, ICRA 2023).
+
+DESIGN.md section 6. Each step, on top of the learned planners' shared work
+(:class:`agents.lsa_lsp.LearnedFrontierAgent`: properties of new subgoals from the closest
+robot's panorama, the 12-subgoal selection and every robot's LSP costs):
+
+1. At most 7 subgoals (ref): each robot's LSP top 7 (by the cost of the best ordering
+   that begins with the subgoal), interleaved by rank (robot 0's best, robot 1's best,
+   ..., robot 0's second, ...), skipping repeats.
+2. PO-UCT over the MR-LSP model (:func:`agents.mrlsp_search.plan`, Rust core): 15,000
+   samples, exploration constant 500 cells, seeded per step from the episode seed; the
+   most visited joint action.
+3. The chosen subgoals are re-assigned to the robots by linear sum assignment on
+   ``d_i(s) + d_goal(s)``; robots the search left idle get the optimistic choice.
+
+The goal rule ("drive to the goal once it is seen") and blocking come from
+:class:`agents.optimistic.FrontierPlanner`.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from agents.lsa_lsp import LearnedFrontierAgent, LSPStep
+from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
+from agents.optimistic import AssignmentProblem, assign_distinct
+
+__all__ = ["MRLSPAgent", "interleave_top"]
+
+
+def interleave_top(cost: np.ndarray, limit: int) -> np.ndarray:
+    """Each robot's subgoals by increasing cost, interleaved by rank, repeats skipped.
+
+    Args:
+        cost: ``float64[n, k]`` robot-by-subgoal costs (``inf``: unusable).
+        limit: Most subgoals returned.
+
+    Returns:
+        ``int64[<= limit]`` subgoal columns in the interleaved order (finite costs only).
+    """
+    cost = np.asarray(cost, dtype=np.float64)
+    n, k = cost.shape
+    order = np.argsort(cost, axis=1, kind="stable")
+    chosen: list[int] = []
+    for rank in range(k):
+        for i in range(n):
+            s = int(order[i, rank])
+            if np.isfinite(cost[i, s]) and s not in chosen:
+                chosen.append(s)
+                if len(chosen) == limit:
+                    return np.array(chosen, dtype=np.int64)
+    return np.array(chosen, dtype=np.int64)
+
+
+class MRLSPAgent(LearnedFrontierAgent):
+    """Multi-robot LSP by PO-UCT over joint subgoal assignments.
+
+    Args:
+        weights: ``"office"``/``"maze"``, a checkpoint path, or ``None`` (the task's world).
+        samples: PO-UCT samples per step (the paper's 15,000).
+        exploration: UCB exploration constant [cells] (ref 500).
+        max_planning_subgoals: Subgoals the search plans over (ref 7).
+        max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+        estimator: An estimator object instead of loading ``weights`` (tests).
+
+    Attributes:
+        last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
+            before the first search).
+        last_step: The last step's :class:`~agents.lsa_lsp.LSPStep`.
+        last_picked: Its columns the search planned over (the interleaved top 7).
+    """
+
+    name = "mrlsp"
+
+    def __init__(
+        self,
+        weights: str | os.PathLike[str] | None = None,
+        samples: int = DEFAULT_SAMPLES,
+        exploration: float = DEFAULT_EXPLORATION,
+        max_planning_subgoals: int = 7,
+        max_subgoals: int = 12,
+        inflation_radius_cells: float = 1.0,
+        estimator: Any = None,
+    ) -> None:
+        """Store the settings; :meth:`reset` loads the weights."""
+        super().__init__(weights, max_subgoals, inflation_radius_cells, estimator)
+        for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        self.samples = samples
+        self.exploration = float(exploration)
+        self.max_planning_subgoals = max_planning_subgoals
+        self.last_decision: Any = None
+        self.last_step: LSPStep | None = None
+        self.last_picked = np.zeros(0, dtype=np.int64)
+
+    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
+        n = step.cost.shape[0]
+        picked = interleave_top(step.cost, self.max_planning_subgoals)
+        self.last_step, self.last_picked = step, picked
+        if picked.size == 0:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        seed = (self._seed * 1_000_003 + self._steps) % (2**63)
+        decision = plan(
+            step.to_frontier[:, picked],
+            step.to_goal[picked],
+            step.between[np.ix_(picked, picked)],
+            step.props.subset(picked),
+            samples=self.samples,
+            exploration=self.exploration,
+            seed=seed,
+        )
+        self.last_decision = decision
+        targets = [int(picked[a]) for a in decision.action if a >= 0]
+        if not targets:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        # Re-assign the chosen subgoals (with repeats) by d_i(s) + d_goal(s).
+        optimistic = step.to_frontier + step.to_goal[None, :]
+        columns = np.full(n, -1, dtype=np.int64)
+        cost = optimistic[:, targets]
+        finite = np.isfinite(cost)
+        big = float(np.abs(cost[finite]).sum()) * 2.0 + 1.0 if finite.any() else 1.0
+        rows, cols = linear_sum_assignment(np.where(finite, cost, big))
+        for r, c in zip(rows, cols, strict=True):
+            if finite[r, c]:
+                columns[r] = targets[c]
+        idle = columns < 0
+        if idle.any():
+            fallback = assign_distinct(optimistic)
+            columns[idle] = fallback[idle]
+        return columns
