@@ -88,8 +88,8 @@ def test_registry_builds_every_planner_and_they_follow_the_protocol():
 
 
 def test_registry_errors_name_the_planner_and_the_choices():
-    with pytest.raises(ValueError, match=r"unknown planner 'mrlsp'.*known_map.*optimistic"):
-        make_agent("mrlsp")
+    with pytest.raises(ValueError, match=r"unknown planner 'mr_lsp_v9'.*known_map.*optimistic"):
+        make_agent("mr_lsp_v9")
     with pytest.raises(ValueError, match="already registered"):
         register_planner("optimistic", OptimisticAgent)
     with pytest.raises(TypeError, match="callable"):

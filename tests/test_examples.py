@@ -48,3 +48,30 @@ def test_subgoal_properties_example(tmp_path):
     )
     assert "subgoals; saved" in result.stdout and "P_S" in result.stdout
     assert out.stat().st_size > 10_000
+
+
+def test_mrlsp_video_example(tmp_path):
+    out = tmp_path / "mrlsp.gif"
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "mrlsp_video.py"),
+            "--small",
+            "--robots",
+            "2",
+            "--seed",
+            "1000",
+            "--samples",
+            "500",
+            "--max-steps",
+            "8",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=True,
+    )
+    assert "saved" in result.stdout
+    assert out.stat().st_size > 1000
