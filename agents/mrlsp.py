@@ -29,7 +29,7 @@ from agents.lsa_lsp import LearnedFrontierAgent, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
 from agents.optimistic import AssignmentProblem, assign_distinct
 
-__all__ = ["MRLSPAgent", "interleave_top"]
+__all__ = ["MRLSP100kAgent", "MRLSPAgent", "interleave_top"]
 
 
 def interleave_top(cost: np.ndarray, limit: int) -> np.ndarray:
@@ -134,3 +134,21 @@ class MRLSPAgent(LearnedFrontierAgent):
             fallback = assign_distinct(optimistic)
             columns[idle] = fallback[idle]
         return columns
+
+
+class MRLSP100kAgent(MRLSPAgent):
+    """MR-LSP with 100,000 samples per step (the paper's remedy for its 3-robot office run).
+
+    Args:
+        weights: As :class:`MRLSPAgent`.
+        samples: PO-UCT samples per step.
+        **kwargs: The other :class:`MRLSPAgent` arguments.
+    """
+
+    name = "mrlsp_100k"
+
+    def __init__(
+        self, weights: str | os.PathLike[str] | None = None, samples: int = 100_000, **kwargs: Any
+    ) -> None:
+        """As :class:`MRLSPAgent`, with 100,000 samples by default."""
+        super().__init__(weights, samples=samples, **kwargs)

@@ -13,7 +13,7 @@ from typing import Any
 
 from agents.known_map import KnownMapAgent
 from agents.lsa_lsp import LSALSPAgent
-from agents.mrlsp import MRLSPAgent
+from agents.mrlsp import MRLSP100kAgent, MRLSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
@@ -27,6 +27,7 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "nearest_frontier": NearestFrontierAgent,
     "lsa_lsp": LSALSPAgent,
     "mrlsp": MRLSPAgent,
+    "mrlsp_100k": MRLSP100kAgent,
 }
 
 
