@@ -61,7 +61,7 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     lines += [
         f"- Training: `{meta['command']}` - seed {training['seed']}, {training['epochs']} "
         f"epochs, batch {training['batch_size']}, Adam lr {training['learning_rate']} x "
-        f"{training['lr_decay']} per epoch, {training['threads']} torch threads; "
+        f"{training['lr_decay']} per epoch, {training['threads']} torch thread(s); "
         f"{split['train_samples']:,} training samples "
         + (
             f"(a seeded random subset of the {split['train_maps']} training maps' samples)"
@@ -87,8 +87,8 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     lines += [
         "",
         f"Validation P_S ROC-AUC {final['val_auc']:.3f}: target {AUC_TARGET} "
-        + ("met." if met else f"missed by {AUC_TARGET - final['val_auc']:.3f}."),
-        f" Positives are {final['val_positive_fraction']:.1%} of the validation samples.",
+        + ("met." if met else f"missed by {AUC_TARGET - final['val_auc']:.3f}.")
+        + f" Positives are {final['val_positive_fraction']:.1%} of the validation samples.",
         "",
     ]
     return lines
@@ -137,10 +137,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--data", type=Path, default=Path("data"), help="data folders' root")
     parser.add_argument("--out", type=Path, default=WEIGHTS_DIR / "README.md")
-    parser.add_argument("--notes", type=Path, help="a Markdown file appended to the card")
+    parser.add_argument(
+        "--notes",
+        type=Path,
+        default=WEIGHTS_DIR / "NOTES.md",
+        help="Markdown appended to the card (default weights/NOTES.md, when present)",
+    )
     args = parser.parse_args(argv)
     text = model_card(data_root=args.data)
-    if args.notes:
+    if args.notes and args.notes.exists():
         text += "\n" + args.notes.read_text(encoding="utf-8")
     atomic_write_text(args.out, text)
     print(f"wrote {args.out}")
