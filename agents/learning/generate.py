@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
-from agents.learning.labels import subgoal_labels
+from agents.learning.labels import LABEL_FIELDS, subgoal_labels
 
 __all__ = [
     "SAMPLE_FIELDS",
@@ -53,11 +53,7 @@ TEST_SEED_RANGE = range(2000, 2100)
 SAMPLE_FIELDS: tuple[str, ...] = (
     "images",
     "positions",
-    "prob_feasible",
-    "success_cost",
-    "exploration_cost",
-    "positive_weight",
-    "negative_weight",
+    *LABEL_FIELDS,
     "seed",
     "step",
     "frontier_id",
@@ -187,13 +183,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
                 )
                 rows["images"].append(images)
                 rows["positions"].append(positions)
-                for name in (
-                    "prob_feasible",
-                    "success_cost",
-                    "exploration_cost",
-                    "positive_weight",
-                    "negative_weight",
-                ):
+                for name in LABEL_FIELDS:
                     rows[name].append(getattr(labels, name)[mine])
                 rows["seed"].append(np.full(len(mine), int(seed), dtype=np.int32))
                 rows["step"].append(np.full(len(mine), step, dtype=np.int32))

@@ -36,7 +36,7 @@ from mrlsp_env import grid
 from mrlsp_env.maps.world import FREE
 from mrlsp_env.subgoals import Frontier
 
-__all__ = ["SubgoalLabels", "subgoal_labels"]
+__all__ = ["LABEL_FIELDS", "SubgoalLabels", "subgoal_labels"]
 
 UNKNOWN = -1
 SQRT2 = 2.0**0.5
@@ -59,6 +59,10 @@ class SubgoalLabels:
     exploration_cost: np.ndarray
     positive_weight: np.ndarray
     negative_weight: np.ndarray
+
+
+#: The fields of :class:`SubgoalLabels`: a sample's labels and loss weights.
+LABEL_FIELDS: tuple[str, ...] = tuple(SubgoalLabels.__dataclass_fields__)
 
 
 def subgoal_labels(

@@ -34,6 +34,7 @@ import torch
 from agents.learning.checkpoint import save_checkpoint
 from agents.learning.estimator import images_to_tensor
 from agents.learning.generate import MANIFEST_FILE, load_shards
+from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
 
 __all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
@@ -130,29 +131,18 @@ class _Tensors:
         self.images = torch.from_numpy(np.ascontiguousarray(arrays["images"][index]))
         self.fields = {
             name: torch.from_numpy(np.ascontiguousarray(arrays[name][index], dtype=np.float32))
-            for name in (
-                "positions",
-                "prob_feasible",
-                "success_cost",
-                "exploration_cost",
-                "positive_weight",
-                "negative_weight",
-            )
+            for name in ("positions", *LABEL_FIELDS)
         }
 
     def __len__(self) -> int:
         return len(self.images)
 
     def batch(self, rows: torch.Tensor, image_shape: tuple[int, int]) -> tuple[torch.Tensor, ...]:
-        f = self.fields
+        labels = tuple(self.fields[name][rows] for name in LABEL_FIELDS)
         return (
             images_to_tensor(self.images[rows], image_shape),
-            f["positions"][rows],
-            f["prob_feasible"][rows],
-            f["success_cost"][rows],
-            f["exploration_cost"][rows],
-            f["positive_weight"][rows],
-            f["negative_weight"][rows],
+            self.fields["positions"][rows],
+            *labels,
         )
 
 
