@@ -37,7 +37,7 @@ import numpy as np
 
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.lsp import SubgoalProps, lsp_costs, select_subgoals
-from agents.optimistic import AssignmentProblem, FrontierPlanner, assign_distinct
+from agents.optimistic import AssignmentProblem, FrontierAgent, assign_distinct
 from agents.protocol import TaskInfo
 from mrlsp_env.maps.world import World
 
@@ -139,9 +139,11 @@ class LSPStep:
     cost: np.ndarray
 
 
-class LearnedFrontierAgent(abc.ABC):
-    """What the learned planners share: weights, property cache, LSP step, driving.
+class LearnedFrontierAgent(FrontierAgent, abc.ABC):
+    """What the learned planners share: weights, property cache, LSP step.
 
+    Driving, the goal rule and ``last_assignment``/``last_candidates`` come from
+    :class:`~agents.optimistic.FrontierAgent`, whose assignment rule is :meth:`_assign`.
     Subclasses set ``name`` and implement ``_choose(problem, step) -> int64[n]`` (the
     kept-subgoal column of each robot, -1 for none).
 
@@ -172,11 +174,10 @@ class LearnedFrontierAgent(abc.ABC):
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
         if isinstance(max_subgoals, bool) or not isinstance(max_subgoals, int) or max_subgoals < 1:
             raise ValueError(f"max_subgoals must be a positive integer, got {max_subgoals!r}")
+        super().__init__(self._assign, inflation_radius_cells)
         self.weights = weights
         self.max_subgoals = max_subgoals
-        self.inflation_radius_cells = float(inflation_radius_cells)
         self._estimator = estimator
-        self._planner: FrontierPlanner | None = None
         self._cache: SubgoalPropertyCache | None = None
         self._seed = 0
         self._steps = 0
@@ -202,15 +203,10 @@ class LearnedFrontierAgent(abc.ABC):
                     "checkpoint path (the task does not say which world it is)"
                 )
             estimator = _estimator(source)
+        super().reset(task, None, seed)
         self._cache = SubgoalPropertyCache(estimator)
-        self._planner = FrontierPlanner(task, self._assign, self.inflation_radius_cells)
         self._seed = 0 if seed is None else int(seed)
         self._steps = 0
-
-    @property
-    def last_assignment(self) -> dict[str, int | None]:
-        """``{agent: frontier id}`` chosen by the last :meth:`act` (``None``: the goal)."""
-        return {} if self._planner is None else dict(self._planner.last_assignment)
 
     @property
     def stats(self) -> dict[str, float]:
@@ -227,9 +223,7 @@ class LearnedFrontierAgent(abc.ABC):
 
     def act(self, observations: dict[str, dict]) -> dict[str, int]:
         """Assign robots to subgoals (or drive to the goal once seen) and move them."""
-        if self._planner is None:
-            raise RuntimeError("call reset(task) before act()")
-        actions = self._planner.act(observations)
+        actions = super().act(observations)
         self._steps += 1
         return actions
 

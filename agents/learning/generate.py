@@ -26,12 +26,13 @@ import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from agents.learning._progress import progress_bar
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.learning.labels import LABEL_FIELDS, subgoal_labels
 
@@ -324,7 +325,7 @@ def generate(
     manifest["seeds"] = sorted(set(manifest.get("seeds", [])) | set(seeds))
     jobs = [(settings, s, str(out)) for s in todo]
     started = time.perf_counter()
-    bar = _progress(len(seeds), len(seeds) - len(todo), progress)
+    bar = progress_bar(len(seeds), "generate", "map", progress, initial=len(seeds) - len(todo))
     try:
         if workers <= 0 or len(jobs) <= 1:
             results = map(_worker, jobs)
@@ -362,29 +363,6 @@ def _finish(manifest: dict[str, Any]) -> dict[str, Any]:
     manifest["total_samples"] = int(sum(m["samples"] for m in maps.values()))
     manifest["generation_cpu_s"] = round(sum(m["wall_s"] for m in maps.values()), 2)
     return manifest
-
-
-@dataclass
-class _NullBar:
-    n: int = 0
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def update(self, k: int) -> None:
-        self.n += k
-
-    def set_postfix(self, **kwargs: Any) -> None:
-        self.extra = kwargs
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(total: int, done: int, enabled: bool) -> Any:
-    if not (enabled and sys.stderr.isatty()):
-        return _NullBar(done)
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=done, unit="map", desc="generate", dynamic_ncols=True)
 
 
 def load_shards(

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents.learning._progress import progress_bar
 from agents.learning.checkpoint import save_checkpoint
 from agents.learning.estimator import images_to_tensor
 from agents.learning.generate import MANIFEST_FILE, load_shards
@@ -242,7 +243,9 @@ def train(
         net.train()
         epoch_started = time.perf_counter()
         order = torch.randperm(len(train_data), generator=generator)
-        bar = _bar(steps_per_epoch, f"epoch {epoch + 1}/{settings.epochs}", progress)
+        bar = progress_bar(
+            steps_per_epoch, f"epoch {epoch + 1}/{settings.epochs}", "batch", progress
+        )
         total = 0.0
         for k in range(steps_per_epoch):
             rows = order[k * settings.batch_size : (k + 1) * settings.batch_size]
@@ -306,18 +309,6 @@ def train(
     }
     save_checkpoint(out, net, world, metadata)
     return metadata
-
-
-def _bar(total: int, desc: str, enabled: bool) -> Any:
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        desc=desc,
-        unit="batch",
-        dynamic_ncols=True,
-        disable=not (enabled and sys.stderr.isatty()),
-    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,20 @@
+"""The progress bar of the learning commands (shown only on a terminal)."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+
+def progress_bar(total: int, desc: str, unit: str, enabled: bool, initial: int = 0) -> Any:
+    """A ``tqdm`` bar; disabled (a no-op) unless ``enabled`` and stderr is a terminal."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc=desc,
+        unit=unit,
+        dynamic_ncols=True,
+        disable=not (enabled and sys.stderr.isatty()),
+    )
