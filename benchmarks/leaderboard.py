@@ -13,13 +13,20 @@ episodes per minute, command, commit, machine) goes to ``TIMING.md`` and
 
 Tables follow the paper's (DESIGN.md section 8): per world, rows are planners and
 columns team sizes. Mean cost counts successful episodes only; failures (including
-episodes whose planner raised) count in the success rate. Paired differences compare
-two planners on the seeds where both succeeded.
+episodes whose planner raised) count in the success rate. A second table, mean cost
+counting failures, charges a failed episode the cost elapsed when it ended (the
+record's ``elapsed_m``: steps x step length; for records written before that field,
+``steps`` x the step length of ``config.json``'s env settings). Paired differences
+compare two planners on the seeds where both succeeded. Plots: per world, mean cost
+versus team size (``cost_vs_robots_WORLD.png``) and, per pair of planners, cost of one
+against the other per seed (``scatter_WORLD_A_vs_B.png``). Planners without paper
+numbers (e.g. the RL baseline) show "—" in the paper columns.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import datetime
 import io
 import itertools
@@ -58,6 +65,48 @@ PAPER_COST_CELLS: dict[str, dict[str, dict[int, float]]] = {
 PAPER_ALIASES: dict[str, str] = {"mr_lsp": "mrlsp", "lsalsp": "lsa_lsp", "lsa-lsp": "lsa_lsp"}
 KNOWN_MAP = "known_map"
 CONFIDENCE = 0.95
+#: What a missing number shows as in the Markdown tables.
+MISSING = "—"
+
+
+def step_length_m(world: str, config: Mapping[str, Any] | None = None) -> float:
+    """Length of one move [m] in ``world`` under the run settings ``config``.
+
+    Args:
+        world: World kind (``office`` or ``maze``).
+        config: The run's ``config.json`` (``small_worlds`` and per-world ``env``
+            keyword arguments); ``None`` means full-size worlds with default settings.
+
+    Returns:
+        ``step_cells`` (the env setting, else its default) x the world's resolution.
+    """
+    from mrlsp_env.envs.config import NavConfig
+    from mrlsp_env.maps import maze, office, small_config
+
+    config = config or {}
+    env = (config.get("env") or {}).get(world, {})
+    step_cells = float(env.get("step_cells", NavConfig().step_cells))
+    if config.get("small_worlds"):
+        world_config = small_config(world)
+    else:
+        world_config = {"office": office.OfficeConfig, "maze": maze.MazeConfig}[world]()
+    return step_cells * float(world_config.resolution_m)
+
+
+def elapsed_cost_m(record: Mapping[str, Any], step_m: float) -> float:
+    """Cost of an episode counting failures [m]: ``cost_m`` on success, else elapsed.
+
+    Uses the record's ``elapsed_m`` when it has one, else ``steps x step_m``.
+    """
+    if _succeeded(record):
+        return float(record["cost_m"])
+    if record.get("elapsed_m") is not None:
+        return float(record["elapsed_m"])
+    return float(record.get("steps") or 0) * step_m
+
+
+def _succeeded(record: Mapping[str, Any]) -> bool:
+    return bool(record["success"]) and record["cost_m"] is not None and record["error"] is None
 
 
 @dataclass(frozen=True)
@@ -74,6 +123,11 @@ class CellStats:
         ci_high_m: Upper end [m].
         ratio_to_known: Mean cost over the known-map planner's mean cost on the seeds
             where both succeeded (``nan`` without known-map results).
+        mean_all_m: Mean cost counting failures at their elapsed cost [m], over every
+            episode (:func:`elapsed_cost_m`).
+        se_all_m: Its standard error [m].
+        ci_all_low_m: Lower end of its 95% t confidence interval [m].
+        ci_all_high_m: Upper end [m].
     """
 
     episodes: int
@@ -84,6 +138,10 @@ class CellStats:
     ci_low_m: float
     ci_high_m: float
     ratio_to_known: float
+    mean_all_m: float = math.nan
+    se_all_m: float = math.nan
+    ci_all_low_m: float = math.nan
+    ci_all_high_m: float = math.nan
 
     @property
     def success_rate(self) -> float:
@@ -138,20 +196,35 @@ def _costs(records: Iterable[Mapping[str, Any]]) -> dict[tuple[str, str, int], d
     for r in records:
         key = (r["world"], r["planner"], int(r["robots"]))
         costs = out.setdefault(key, {})
-        if r["success"] and r["cost_m"] is not None and r["error"] is None:
+        if _succeeded(r):
             costs[int(r["seed"])] = float(r["cost_m"])
     return out
 
 
-def cell_stats(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, int], CellStats]:
-    """Statistics of every (world, planner, robots) cell present in ``records``."""
+def cell_stats(
+    records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | None = None
+) -> dict[tuple[str, str, int], CellStats]:
+    """Statistics of every (world, planner, robots) cell present in ``records``.
+
+    Args:
+        records: Episode records.
+        config: The run's ``config.json``, for the step length of records without
+            ``elapsed_m`` (see :func:`step_length_m`).
+    """
     costs = _costs(records)
     counts: dict[tuple[str, str, int], list[int]] = {}
+    elapsed: dict[tuple[str, str, int], dict[int, float]] = {}
+    steps_m: dict[str, float] = {}
     for r in records:
-        c = counts.setdefault((r["world"], r["planner"], int(r["robots"])), [0, 0, 0])
+        key = (r["world"], r["planner"], int(r["robots"]))
+        c = counts.setdefault(key, [0, 0, 0])
         c[0] += 1
         c[1] += int(bool(r["success"]) and r["error"] is None)
         c[2] += int(r["error"] is not None)
+        if not _succeeded(r) and r.get("elapsed_m") is None and r["world"] not in steps_m:
+            steps_m[r["world"]] = step_length_m(r["world"], config)
+        step_m = steps_m.get(r["world"], math.nan)
+        elapsed.setdefault(key, {})[int(r["seed"])] = elapsed_cost_m(r, step_m)
     out = {}
     for key in sorted(counts):
         world, _, robots = key
@@ -166,7 +239,11 @@ def cell_stats(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str, int
             else math.nan
         )
         episodes, successes, errors = counts[key]
-        out[key] = CellStats(episodes, successes, errors, mean, se, lo, hi, ratio)
+        every = elapsed[key]
+        all_mean, all_se, all_lo, all_hi = _mean_ci([every[s] for s in sorted(every)])
+        out[key] = CellStats(
+            episodes, successes, errors, mean, se, lo, hi, ratio, all_mean, all_se, all_lo, all_hi
+        )
     return out
 
 
@@ -209,24 +286,39 @@ def paper_ratio(world: str, planner: str, robots: int) -> float:
 
 
 def _f(value: float, digits: int = 2) -> str:
-    return "-" if math.isnan(value) else f"{value:.{digits}f}"
+    return MISSING if math.isnan(value) else f"{value:.{digits}f}"
 
 
 def _robots(n: int) -> str:
     return f"{n} robot{'s' if n != 1 else ''}"
 
 
+def _mean_text(mean: float, se: float, lo: float, hi: float) -> str:
+    if math.isnan(se):  # fewer than 2 values: no spread to show
+        return _f(mean)
+    return f"{_f(mean)} +- {_f(se)} ({_f(lo)} to {_f(hi)})"
+
+
 def _cost_text(c: CellStats) -> str:
-    if math.isnan(c.se_cost_m):  # fewer than 2 successes: no spread to show
-        return _f(c.mean_cost_m)
-    return f"{_f(c.mean_cost_m)} +- {_f(c.se_cost_m)} ({_f(c.ci_low_m)} to {_f(c.ci_high_m)})"
+    return _mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m)
+
+
+def _success_text(c: CellStats) -> str:
+    return f"{c.successes}/{c.episodes} ({100 * c.success_rate:.0f}%)" + (
+        f", {c.errors} errors" if c.errors else ""
+    )
+
+
+def _cost_all_text(c: CellStats) -> str:
+    mean = _mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m)
+    return f"{mean}; {100 * c.success_rate:.0f}% success"
 
 
 def _ratio_text(
     cells: Mapping[tuple[str, str, int], CellStats], world: str, planner: str, robots: int
 ) -> str:
     cell = cells.get((world, planner, robots))
-    ours = "-" if cell is None else _f(cell.ratio_to_known, 3)
+    ours = MISSING if cell is None else _f(cell.ratio_to_known, 3)
     return f"{ours} / {_f(paper_ratio(world, planner, robots), 3)}"
 
 
@@ -241,8 +333,20 @@ def markdown(
     diffs: Sequence[PairedDiff],
     config: Mapping[str, Any],
     plots: Sequence[str],
+    team_plots: Mapping[str, str] | None = None,
+    link_prefix: str = "",
 ) -> str:
-    """``LEADERBOARD.md``: per world, the paper-style tables and paired differences."""
+    """``LEADERBOARD.md``: per world, the paper-style tables and paired differences.
+
+    Args:
+        cells: :func:`cell_stats` of the records.
+        diffs: :func:`paired_diffs` of the records.
+        config: The run's ``config.json``.
+        plots: File names of the scatter plots.
+        team_plots: World -> file name of its cost-versus-team-size plot.
+        link_prefix: Put before every link (for a copy of the page in another folder).
+    """
+    team_plots = team_plots or {}
     small = bool(config.get("small_worlds"))
     lines = [
         "# Leaderboard",
@@ -275,7 +379,7 @@ def markdown(
             return [
                 planner,
                 *(
-                    fmt(cells[(world, planner, r)]) if (world, planner, r) in cells else "-"
+                    fmt(cells[(world, planner, r)]) if (world, planner, r) in cells else MISSING
                     for r in robots
                 ),
             ]
@@ -292,19 +396,18 @@ def markdown(
             ),
         )
         lines += ["", "### Success rate", ""]
-        lines += _table(
-            header,
-            (
-                row(
-                    p,
-                    lambda c: (
-                        f"{c.successes}/{c.episodes} ({100 * c.success_rate:.0f}%)"
-                        + (f", {c.errors} errors" if c.errors else "")
-                    ),
-                )
-                for p in planners
-            ),
-        )
+        lines += _table(header, (row(p, _success_text) for p in planners))
+        lines += [
+            "",
+            "### Mean cost counting failures [m] +- standard error (95% CI); success rate",
+            "",
+            "A failed episode counts the cost elapsed when it ended (steps x step length).",
+            "",
+        ]
+        lines += _table(header, (row(p, _cost_all_text) for p in planners))
+        if world in team_plots:
+            name = team_plots[world]
+            lines += ["", f"Mean cost versus team size: [{name}]({link_prefix}{name})"]
         lines += ["", "### Ratio to known-map cost (ours / paper)", ""]
         lines += _table(
             header,
@@ -336,15 +439,23 @@ def markdown(
             lines.append("Only one planner ran: no pairs.")
     if plots:
         lines += ["", "## Scatter plots (cost of A vs cost of B per seed)", ""]
-        lines += [f"- [{name}]({name})" for name in plots]
+        lines += [f"- [{name}]({link_prefix}{name})" for name in plots]
     return "\n".join(lines) + "\n"
+
+
+def _csv_line(fields: Sequence[Any]) -> str:
+    """One CSV line, quoted where needed (sweep variants have commas in their names)."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(fields)
+    return buf.getvalue()
 
 
 def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
     """``leaderboard.csv``: one row per (world, planner, robots)."""
     header = (
         "world,planner,robots,episodes,successes,errors,success_rate,mean_cost_m,se_cost_m,"
-        "ci95_low_m,ci95_high_m,ratio_to_known,paper_cost_cells,paper_ratio_to_known"
+        "ci95_low_m,ci95_high_m,ratio_to_known,paper_cost_cells,paper_ratio_to_known,"
+        "mean_cost_all_m,se_cost_all_m,ci95_all_low_m,ci95_all_high_m"
     )
     lines = [header]
     for (world, planner, robots), c in sorted(cells.items()):
@@ -357,10 +468,16 @@ def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
             c.ratio_to_known,
             paper_cost(world, planner, robots),
             paper_ratio(world, planner, robots),
+            c.mean_all_m,
+            c.se_all_m,
+            c.ci_all_low_m,
+            c.ci_all_high_m,
         ]
         lines.append(
-            f"{world},{planner},{robots},{c.episodes},{c.successes},{c.errors},"
-            + ",".join("" if math.isnan(v) else f"{v:.6f}" for v in values)
+            _csv_line(
+                [world, planner, robots, c.episodes, c.successes, c.errors]
+                + ["" if math.isnan(v) else f"{v:.6f}" for v in values]
+            )
         )
     return "\n".join(lines) + "\n"
 
@@ -371,8 +488,10 @@ def paired_csv_text(diffs: Sequence[PairedDiff]) -> str:
     for d in diffs:
         values = [d.mean_diff_m, d.ci_low_m, d.ci_high_m, d.p_value]
         lines.append(
-            f"{d.world},{d.robots},{d.a},{d.b},{d.seeds},"
-            + ",".join("" if math.isnan(v) else f"{v:.6f}" for v in values)
+            _csv_line(
+                [d.world, d.robots, d.a, d.b, d.seeds]
+                + ["" if math.isnan(v) else f"{v:.6f}" for v in values]
+            )
         )
     return "\n".join(lines) + "\n"
 
@@ -400,12 +519,86 @@ def scatter_png(records: Sequence[Mapping[str, Any]], world: str, a: str, b: str
         ax.set_xlabel(f"{b} cost [m]")
         ax.set_ylabel(f"{a} cost [m]")
         ax.set_title(f"{world}, {_robots(n)}\n{len(seeds)} seeds where both succeeded", fontsize=10)
+    return _png(fig)
+
+
+def _png(fig: Any) -> bytes:
+    """The figure as PNG bytes, closed; no metadata, so the same data give the same bytes."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     buf = io.BytesIO()
-    # No metadata: the same results give the same bytes.
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
     return buf.getvalue()
+
+
+def errorbar_plot(
+    lines: Mapping[str, Sequence[tuple[float, CellStats]]],
+    xlabel: str,
+    title: str,
+    dashed: Iterable[str] = (),
+    xticks: Sequence[float] | None = None,
+) -> bytes:
+    """Mean cost on successes vs ``x``, with 95% CI error bars, one line per label.
+
+    Args:
+        lines: Label -> ``(x, cell)`` points (cells without successes are left out).
+        xlabel: Label of the x axis.
+        title: Title of the plot.
+        dashed: Labels drawn dashed (reference lines such as the known map).
+        xticks: Ticks of the x axis (default: matplotlib's).
+
+    Returns:
+        PNG bytes (deterministic).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dashed = set(dashed)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, points in lines.items():
+        points = [(x, c) for x, c in points if not math.isnan(c.mean_cost_m)]
+        if not points:
+            continue
+        xs = [x for x, _ in points]
+        ys = [c.mean_cost_m for _, c in points]
+        err = [
+            [0.0 if math.isnan(c.ci_low_m) else c.mean_cost_m - c.ci_low_m for _, c in points],
+            [0.0 if math.isnan(c.ci_high_m) else c.ci_high_m - c.mean_cost_m for _, c in points],
+        ]
+        ax.errorbar(
+            xs,
+            ys,
+            yerr=err,
+            label=label,
+            marker="o",
+            capsize=3,
+            linestyle="--" if label in dashed else "-",
+        )
+    if xticks is not None:
+        ax.set_xticks(list(xticks))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("mean cost on successes [m] (95% CI)")
+    ax.set_title(title, fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    return _png(fig)
+
+
+def team_size_png(cells: Mapping[tuple[str, str, int], CellStats], world: str) -> bytes:
+    """Mean cost on successes versus team size in ``world``, one line per planner."""
+    planners = sorted({p for w, p, _ in cells if w == world})
+    robots = sorted({r for w, _, r in cells if w == world})
+    lines = {
+        p: [(float(r), cells[(world, p, r)]) for r in robots if (world, p, r) in cells]
+        for p in planners
+    }
+    return errorbar_plot(
+        lines, "robots", f"{world}: mean cost vs team size", dashed=[KNOWN_MAP], xticks=robots
+    )
 
 
 # ---- timing and run information (not deterministic) ---------------------------------------
@@ -474,7 +667,16 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
         rate = 60 * run["episodes_run"] / run["run_wall_s"] if run.get("run_wall_s") else math.nan
         lines += [
             f"Last invocation: {run['episodes_run']} episodes in {run['run_wall_s']:.1f} s"
-            f" with {run.get('workers')} workers ({_f(rate, 1)} episodes per minute).",
+            f" with {run.get('workers')} workers, backend {run.get('backend', 'local')}"
+            f" ({_f(rate, 1)} episodes per minute).",
+            "",
+        ]
+    full = info.get("full")
+    if full:
+        lines += [
+            f"Whole leaderboard (`{full.get('command')}`): {full['wall_s']:.1f} s wall time"
+            f" ({full['episodes_wall_s']:.1f} s episodes, {full['videos_wall_s']:.1f} s"
+            f" for {full['videos']} videos).",
             "",
         ]
     rows = [
@@ -534,17 +736,22 @@ def write_all(
         The files written.
     """
     out = Path(out)
-    cells = cell_stats(records)
+    cells = cell_stats(records, config)
     diffs = paired_diffs(records)
     written = []
     plots = []
+    team_plots = {}
     for world in sorted({w for w, _, _ in cells}):
         planners = sorted({p for w, p, _ in cells if w == world})
         for a, b in itertools.combinations(planners, 2):
             name = f"scatter_{world}_{a}_vs_{b}.png"
             written.append(atomic_write_bytes(out / name, scatter_png(records, world, a, b)))
             plots.append(name)
-    written.append(atomic_write_text(out / "LEADERBOARD.md", markdown(cells, diffs, config, plots)))
+        team_plots[world] = f"cost_vs_robots_{world}.png"
+        written.append(atomic_write_bytes(out / team_plots[world], team_size_png(cells, world)))
+    written.append(
+        atomic_write_text(out / "LEADERBOARD.md", markdown(cells, diffs, config, plots, team_plots))
+    )
     written.append(atomic_write_text(out / "leaderboard.csv", csv_text(cells)))
     written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs)))
     info = {

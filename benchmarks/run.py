@@ -18,6 +18,13 @@ commit, machine). ``--quick`` is a preset that finishes in a few minutes on two 
 (small worlds, ten seeds); ``--video WORLD PLANNER ROBOTS SEED`` records one episode's
 video instead of running the leaderboard.
 
+``--backend ray`` runs the episodes as Ray tasks instead of local worker processes
+(``pip install -e ".[ray]"``): on a new local Ray instance, or on a cluster with
+``--address auto`` (or ``ray://HEAD:10001``); see ``docs/ray_cluster.md``. The results
+come back to this process, which alone writes the files, so the output is the same
+(timing fields aside) whichever backend ran it. Ctrl-C (SIGINT) stops a run cleanly:
+the finished episodes are on disk and the same command resumes.
+
 A planner that raises is recorded with its error (type, message, traceback tail) and
 the run goes on; the leaderboard counts such an episode as a failure.
 """
@@ -25,11 +32,9 @@ the run goes on; the leaderboard counts such an episode as a failure.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import dataclasses
 import json
 import logging
-import multiprocessing
 import os
 import pickle
 import sys
@@ -42,6 +47,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from benchmarks.backends import BACKENDS, check_backend, map_unordered
 from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import small_config
@@ -84,7 +90,14 @@ class Settings:
     seeds: str = TEST_SEEDS
     """World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."""
     workers: int = 2
-    """Worker processes; 0 runs the episodes in this process (for debugging)."""
+    """Worker processes; 0 runs the episodes in this process (for debugging). With
+    ``--backend ray``, the CPUs of the local Ray instance it starts (0: all)."""
+    backend: str = "local"
+    """Where episodes run: ``local`` (worker processes here) or ``ray`` (Ray tasks;
+    ``pip install -e ".[ray]"``). Results do not depend on it."""
+    address: str | None = None
+    """Ray address with ``--backend ray``: ``auto`` or ``ray://HOST:10001`` for a
+    cluster; by default a new local Ray instance."""
     out: Path | None = None
     """Results folder; ``benchmarks/results/leaderboard`` (``leaderboard_small`` with
     ``--small``) by default."""
@@ -223,7 +236,9 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
 
     Returns:
         A JSON-ready record: the key fields, ``success``, ``cost_m`` (``None`` unless
-        success), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
+        success), ``elapsed_m`` (minus the sum of ``robot_0``'s rewards: the cost so
+        far when the episode ended, equal to ``cost_m`` on success and steps x step
+        length otherwise), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
         ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s``,
         ``error`` (``None``, or ``type``, ``message`` and ``traceback``) and, for
         planners with a ``stats`` mapping (e.g. network time per step), ``planner_stats``.
@@ -236,6 +251,7 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         "seed": spec.seed,
         "success": False,
         "cost_m": None,
+        "elapsed_m": None,
         "steps": 0,
         "team_distance_m": None,
         "distances_m": None,
@@ -245,6 +261,7 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         "error": None,
     }
     decision_s = 0.0
+    elapsed_m = 0.0
     try:
         planner = make_planner(spec)
         env = make_env(spec, camera=bool(getattr(planner, "needs_camera", False)))
@@ -257,12 +274,14 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
             step_started = time.perf_counter()
             actions = planner.act(observations)
             decision_s += time.perf_counter() - step_started
-            observations, _, _, _, infos = env.step(actions)
+            observations, rewards, _, _, infos = env.step(actions)
+            elapsed_m -= float(rewards[agents[0]])
             record["steps"] += 1
         last = infos[agents[0]]
         record.update(
             success=bool(last["success"]),
             cost_m=last["cost_m"],
+            elapsed_m=elapsed_m,
             steps=int(last["steps"]),
             team_distance_m=float(last["team_distance_m"]),
             distances_m=[float(infos[a]["distance_m"]) for a in agents],
@@ -272,14 +291,25 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
             record["planner_stats"] = {k: float(v) for k, v in dict(stats).items()}
     except Exception as err:  # a failing planner is a result, not the end of the run
         record["error"] = _error(err)
+        record["elapsed_m"] = elapsed_m
     if record["steps"]:
         record["decision_ms_mean"] = 1e3 * decision_s / record["steps"]
     record["wall_s"] = time.perf_counter() - started
     return record
 
 
-def record_video(spec: EpisodeSpec, path: Path) -> dict[str, Any]:
-    """Play one episode with the camera on and save its video to ``path``."""
+def record_video(spec: EpisodeSpec, path: Path, poster: Path | None = None) -> dict[str, Any]:
+    """Play one episode with the camera on and save its video to ``path``.
+
+    Args:
+        spec: The episode.
+        path: Video file (``.mp4`` or ``.gif``).
+        poster: Also save the last frame (the end of the episode) as this PNG.
+
+    Returns:
+        The summary of :func:`mrlsp_env.video.record_episode`.
+    """
+    from mrlsp_env.render import save_png
     from mrlsp_env.video import record_episode
 
     planner = make_planner(spec)
@@ -294,7 +324,10 @@ def record_video(spec: EpisodeSpec, path: Path) -> dict[str, Any]:
         return planner.act(dict(observations))
 
     try:
-        return record_episode(env, path, policy=policy, seed=spec.seed)
+        summary = record_episode(env, path, policy=policy, seed=spec.seed)
+        if poster is not None:
+            save_png(env.render(), poster)
+        return summary
     finally:
         env.close()
 
@@ -413,22 +446,6 @@ def episode_specs(settings: Settings, planners: Mapping[str, PlannerFactory]) ->
     ]
 
 
-def _episodes(specs: Sequence[EpisodeSpec], workers: int) -> Iterable[dict[str, Any]]:
-    """Yield each episode's record as it finishes."""
-    if workers == 0:
-        yield from map(run_episode, specs)
-        return
-    context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-        futures = [pool.submit(run_episode, spec) for spec in specs]
-        try:
-            for future in concurrent.futures.as_completed(futures):
-                yield future.result()
-        finally:
-            for future in futures:
-                future.cancel()
-
-
 def run_benchmark(
     settings: Settings,
     planners: Mapping[str, PlannerFactory] | None = None,
@@ -446,11 +463,13 @@ def run_benchmark(
 
     Raises:
         ValueError: Unknown names, malformed seeds, or a folder of other settings.
+        RuntimeError: ``backend="ray"`` without Ray installed.
+        KeyboardInterrupt: Ctrl-C; the episodes finished so far are in
+            ``results.jsonl`` and the same call resumes.
     """
     from benchmarks import leaderboard
 
-    if settings.workers < 0:
-        raise ValueError(f"workers must be >= 0, got {settings.workers}")
+    check_backend(settings.backend, settings.workers, settings.address)
     if settings.max_cycles is not None and settings.max_cycles < 1:
         raise ValueError(f"max_cycles must be a positive integer, got {settings.max_cycles}")
     planners = registered_planners() if planners is None else planners
@@ -465,18 +484,25 @@ def run_benchmark(
     log.info("%s: %d episodes done, %d to run", out, len(specs) - len(todo), len(todo))
     started = time.perf_counter()
     disable = not settings.progress or not sys.stderr.isatty()
+    episodes = map_unordered(
+        run_episode, todo, settings.backend, settings.workers, settings.address
+    )
     with tqdm(total=len(todo), unit="episode", disable=disable) as bar:
-        for record in _episodes(todo, settings.workers):
-            append_record(results_path, record)
-            records.append(record)
-            if record["error"] is not None:
-                log.warning(
-                    "%s %s %d robots seed %d failed: %s: %s",
-                    *record_key(record),
-                    record["error"]["type"],
-                    record["error"]["message"],
-                )
-            bar.update()
+        try:
+            for record in episodes:
+                append_record(results_path, record)
+                records.append(record)
+                if record["error"] is not None:
+                    log.warning(
+                        "%s %s %d robots seed %d failed: %s: %s",
+                        *record_key(record),
+                        record["error"]["type"],
+                        record["error"]["message"],
+                    )
+                bar.update()
+        finally:
+            # Stops the workers now, also when this loop is interrupted.
+            getattr(episodes, "close", lambda: None)()
     write_sorted(results_path, records)
     leaderboard.write_all(
         out,
@@ -487,6 +513,8 @@ def run_benchmark(
             "episodes_run": len(todo),
             "run_wall_s": time.perf_counter() - started,
             "workers": settings.workers,
+            "backend": settings.backend,
+            "address": settings.address,
         },
     )
     return out
@@ -527,6 +555,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--seeds", default=None, help=h("seeds"))
     parser.add_argument("--workers", type=int, default=Settings.workers, help=h("workers"))
+    parser.add_argument("--backend", choices=BACKENDS, default=Settings.backend, help=h("backend"))
+    parser.add_argument("--address", default=None, help=h("address"))
     parser.add_argument("--out", type=Path, default=None, help=h("out"))
     parser.add_argument("--max-cycles", type=int, default=None, help=h("max_cycles"))
     parser.add_argument("--small", action="store_true", help=h("small"))
@@ -562,6 +592,8 @@ def parse_settings(argv: Sequence[str] | None = None) -> Settings:
         robots=tuple(args.robots),
         seeds=seeds,
         workers=args.workers,
+        backend=args.backend,
+        address=args.address,
         out=args.out,
         max_cycles=args.max_cycles,
         small=args.small,
@@ -587,8 +619,15 @@ def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None 
     return path
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command-line entry point; returns the exit code."""
+def main(
+    argv: Sequence[str] | None = None, planners: Mapping[str, PlannerFactory] | None = None
+) -> int:
+    """Command-line entry point; returns the exit code (130 after Ctrl-C).
+
+    Args:
+        argv: The arguments (``sys.argv[1:]`` by default).
+        planners: Name -> planner factory; ``agents.registry.PLANNERS`` by default.
+    """
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     settings = parse_settings(argv)
     command = "python -m benchmarks.run" + "".join(
@@ -596,13 +635,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         if settings.video is not None:
-            run_video(settings)
+            run_video(settings, planners)
         else:
-            out = run_benchmark(settings, command=command)
+            out = run_benchmark(settings, planners, command=command)
             sys.stdout.write((out / "LEADERBOARD.md").read_text(encoding="utf-8"))
     except (ValueError, RuntimeError) as err:
         build_parser().exit(2, f"mrlsp-bench: error: {err}\n")
+    except KeyboardInterrupt:
+        sys.stderr.write(interrupted_message(settings.out_dir))
+        return 130
     return 0
+
+
+def interrupted_message(out: Path) -> str:
+    """What to tell the user after Ctrl-C: what is kept and how to resume."""
+    done = len(load_results(out / RESULTS_FILE))
+    return (
+        f"interrupted: {done} finished episodes are in {out / RESULTS_FILE}; "
+        "run the same command again to resume\n"
+    )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,191 @@
+"""Where jobs run: one function that maps a job over items, yielding results as they finish.
+
+:func:`map_unordered` is shared by the leaderboard runner (:mod:`benchmarks.run`), the
+sweeps (:mod:`benchmarks.sweep`) and the data generator
+(:mod:`agents.learning.generate`). Backends:
+
+- ``local``: a ``spawn`` process pool of ``workers`` processes on this machine, or this
+  process itself with ``workers=0`` (for debugging).
+- ``ray``: one Ray task per item (``num_cpus=1`` each) on a Ray instance: the one this
+  process is already connected to, else a new local instance (``address=None``), else
+  the cluster at ``address`` (``"auto"``, ``"ray://head:10001"``, ...). Ray is optional
+  (``pip install -e ".[ray]"``) and imported only when this backend is used.
+
+The caller (the *driver*) gets every result back and is the only one that writes
+files, so a cluster's nodes need no shared file system. On ``KeyboardInterrupt``
+(Ctrl-C, SIGINT) the pending jobs are cancelled, the results that had already finished
+are still yielded, the workers are stopped, and the interrupt is raised again.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import importlib.util
+import logging
+import multiprocessing
+import signal
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar
+
+__all__ = ["BACKENDS", "RAY_INSTALL_HINT", "check_backend", "map_unordered"]
+
+log = logging.getLogger("benchmarks.backends")
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: The backends of :func:`map_unordered`.
+BACKENDS: tuple[str, ...] = ("local", "ray")
+RAY_INSTALL_HINT = 'pip install -e ".[ray]"'
+
+
+def check_backend(backend: str, workers: int, address: str | None) -> None:
+    """Raise ``ValueError`` unless the three settings make sense together.
+
+    Args:
+        backend: One of :data:`BACKENDS`.
+        workers: Local worker processes (``>= 0``); with ``ray``, the CPUs of a local
+            instance that this process starts (0: all of them).
+        address: Ray address; only with ``backend="ray"``.
+
+    Raises:
+        ValueError: An unknown backend, negative workers, or an address without ray.
+        RuntimeError: ``backend="ray"`` and Ray is not installed (checked without
+            importing it).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; allowed: {list(BACKENDS)}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise ValueError(f"workers must be >= 0, got {workers!r}")
+    if address is not None and backend != "ray":
+        raise ValueError(f"address {address!r} needs backend 'ray', got backend {backend!r}")
+    if backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise RuntimeError(_no_ray_message("no module named 'ray'"))
+
+
+def _no_ray_message(reason: str) -> str:
+    return (
+        f"backend 'ray' needs Ray, which is not installed ({reason}); "
+        f"install it with `{RAY_INSTALL_HINT}` (on every machine of the cluster)"
+    )
+
+
+def map_unordered(
+    fn: Callable[[T], R],
+    items: Sequence[T],
+    backend: str = "local",
+    workers: int = 2,
+    address: str | None = None,
+) -> Iterator[R]:
+    """Yield ``fn(item)`` for every item, in the order the jobs finish.
+
+    Args:
+        fn: A picklable (module-level) function; it runs in another process, or on
+            another machine with ``ray``.
+        items: Its picklable arguments.
+        backend: ``"local"`` or ``"ray"`` (see the module docstring).
+        workers: Local worker processes (0: in this process); with ``ray``, the CPUs of
+            a local instance started here (0: every CPU).
+        address: Ray address (``None``: the connected or a new local instance).
+
+    Raises:
+        ValueError: Bad settings (see :func:`check_backend`).
+        RuntimeError: ``ray`` is asked for but not installed.
+    """
+    check_backend(backend, workers, address)
+    if not items:
+        return iter(())
+    if backend == "ray":
+        return _ray_map(_import_ray(), fn, items, workers, address)
+    if workers == 0:
+        return map(fn, items)
+    return _pool_map(fn, items, workers)
+
+
+# ---- local process pool ---------------------------------------------------------------
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C reaches the whole process group; the driver handles it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _pool_map(fn: Callable[[T], R], items: Sequence[T], workers: int) -> Iterator[R]:
+    context = multiprocessing.get_context("spawn")
+    pool = concurrent.futures.ProcessPoolExecutor(
+        min(workers, len(items)), mp_context=context, initializer=_ignore_sigint
+    )
+    futures = [pool.submit(fn, item) for item in items]
+    yielded: set[concurrent.futures.Future] = set()
+    finished = False
+    try:
+        for future in concurrent.futures.as_completed(futures):
+            yielded.add(future)
+            yield future.result()
+        finished = True
+    except KeyboardInterrupt:
+        for future in futures:
+            future.cancel()
+        # Results that finished before the interrupt are kept, not run again.
+        for future in futures:
+            if future not in yielded and future.done() and not future.cancelled():
+                if future.exception() is None:
+                    yielded.add(future)
+                    yield future.result()
+        raise
+    finally:
+        for future in futures:
+            future.cancel()
+        if not finished:
+            # Interrupted, closed early or failed: jobs in flight may take minutes, so
+            # stop their processes instead of waiting for them.
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ---- ray ------------------------------------------------------------------------------
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError as err:
+        raise RuntimeError(_no_ray_message(str(err))) from err
+    return ray
+
+
+def _ray_map(
+    ray: Any, fn: Callable[[T], R], items: Sequence[T], workers: int, address: str | None
+) -> Iterator[R]:
+    started = False
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
+        if address is None and workers > 0:
+            kwargs["num_cpus"] = workers
+        ray.init(address=address, **kwargs)
+        started = True
+    elif address is not None:
+        log.info("ray is already initialised in this process; ignoring address %r", address)
+    try:
+        remote = ray.remote(num_cpus=1)(fn)
+        pending = [remote.remote(item) for item in items]
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    yield ray.get(ref)
+        except KeyboardInterrupt:
+            if pending:
+                done, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+                for ref in done:
+                    yield ray.get(ref)
+            raise
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+    finally:
+        if started:
+            ray.shutdown()
