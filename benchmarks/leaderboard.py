@@ -285,32 +285,36 @@ def paper_ratio(world: str, planner: str, robots: int) -> float:
 # ---- formatting -----------------------------------------------------------------------
 
 
-def _f(value: float, digits: int = 2) -> str:
+def fmt(value: float, digits: int = 2) -> str:
+    """``value`` with ``digits`` decimals, or :data:`MISSING` for ``nan``."""
     return MISSING if math.isnan(value) else f"{value:.{digits}f}"
 
 
-def _robots(n: int) -> str:
+def robots_label(n: int) -> str:
+    """``1 robot``, ``2 robots``, ..."""
     return f"{n} robot{'s' if n != 1 else ''}"
 
 
-def _mean_text(mean: float, se: float, lo: float, hi: float) -> str:
+def mean_text(mean: float, se: float, lo: float, hi: float) -> str:
+    """``mean +- se (lo to hi)``, or the mean alone below 2 values."""
     if math.isnan(se):  # fewer than 2 values: no spread to show
-        return _f(mean)
-    return f"{_f(mean)} +- {_f(se)} ({_f(lo)} to {_f(hi)})"
+        return fmt(mean)
+    return f"{fmt(mean)} +- {fmt(se)} ({fmt(lo)} to {fmt(hi)})"
 
 
 def _cost_text(c: CellStats) -> str:
-    return _mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m)
+    return mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m)
 
 
-def _success_text(c: CellStats) -> str:
+def success_text(c: CellStats) -> str:
+    """``successes/episodes (rate%)``, and the errors if any."""
     return f"{c.successes}/{c.episodes} ({100 * c.success_rate:.0f}%)" + (
         f", {c.errors} errors" if c.errors else ""
     )
 
 
 def _cost_all_text(c: CellStats) -> str:
-    mean = _mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m)
+    mean = mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m)
     return f"{mean}; {100 * c.success_rate:.0f}% success"
 
 
@@ -318,11 +322,12 @@ def _ratio_text(
     cells: Mapping[tuple[str, str, int], CellStats], world: str, planner: str, robots: int
 ) -> str:
     cell = cells.get((world, planner, robots))
-    ours = MISSING if cell is None else _f(cell.ratio_to_known, 3)
-    return f"{ours} / {_f(paper_ratio(world, planner, robots), 3)}"
+    ours = MISSING if cell is None else fmt(cell.ratio_to_known, 3)
+    return f"{ours} / {fmt(paper_ratio(world, planner, robots), 3)}"
 
 
-def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+def md_table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    """A Markdown table, the first column left-aligned and the others right-aligned."""
     lines = ["| " + " | ".join(header) + " |", "|---" + "|---:" * (len(header) - 1) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return lines
@@ -373,7 +378,7 @@ def markdown(
     for world in worlds:
         planners = sorted({p for w, p, _ in cells if w == world})
         robots = sorted({r for w, _, r in cells if w == world})
-        header = ["planner", *(_robots(r) for r in robots)]
+        header = ["planner", *(robots_label(r) for r in robots)]
 
         def row(planner: str, fmt: Any, world: str = world, robots: list = robots) -> list[str]:
             return [
@@ -385,7 +390,7 @@ def markdown(
             ]
 
         lines += ["", f"## {world}", "", "### Mean cost [m] +- standard error (95% CI)", ""]
-        lines += _table(
+        lines += md_table(
             header,
             (
                 row(
@@ -396,7 +401,7 @@ def markdown(
             ),
         )
         lines += ["", "### Success rate", ""]
-        lines += _table(header, (row(p, _success_text) for p in planners))
+        lines += md_table(header, (row(p, success_text) for p in planners))
         lines += [
             "",
             "### Mean cost counting failures [m] +- standard error (95% CI); success rate",
@@ -404,23 +409,23 @@ def markdown(
             "A failed episode counts the cost elapsed when it ended (steps x step length).",
             "",
         ]
-        lines += _table(header, (row(p, _cost_all_text) for p in planners))
+        lines += md_table(header, (row(p, _cost_all_text) for p in planners))
         if world in team_plots:
             name = team_plots[world]
             lines += ["", f"Mean cost versus team size: [{name}]({link_prefix}{name})"]
         lines += ["", "### Ratio to known-map cost (ours / paper)", ""]
-        lines += _table(
+        lines += md_table(
             header,
             ([p, *(_ratio_text(cells, world, p, r) for r in robots)] for p in planners),
         )
         lines += ["", "### Paper: mean cost [grid cells]", ""]
-        lines += _table(
-            header, ([p, *(_f(paper_cost(world, p, r)) for r in robots)] for p in planners)
+        lines += md_table(
+            header, ([p, *(fmt(paper_cost(world, p, r)) for r in robots)] for p in planners)
         )
         lines += ["", "### Paired differences of cost, A - B [m] (seeds where both succeeded)", ""]
         world_diffs = [d for d in diffs if d.world == world]
         if world_diffs:
-            lines += _table(
+            lines += md_table(
                 ["robots", "A", "B", "seeds", "mean A - B", "95% CI", "p (paired t)"],
                 (
                     [
@@ -428,9 +433,9 @@ def markdown(
                         d.a,
                         d.b,
                         str(d.seeds),
-                        _f(d.mean_diff_m),
-                        f"{_f(d.ci_low_m)} to {_f(d.ci_high_m)}",
-                        _f(d.p_value, 4),
+                        fmt(d.mean_diff_m),
+                        f"{fmt(d.ci_low_m)} to {fmt(d.ci_high_m)}",
+                        fmt(d.p_value, 4),
                     ]
                     for d in world_diffs
                 ),
@@ -518,7 +523,8 @@ def scatter_png(records: Sequence[Mapping[str, Any]], world: str, a: str, b: str
         ax.set_aspect("equal")
         ax.set_xlabel(f"{b} cost [m]")
         ax.set_ylabel(f"{a} cost [m]")
-        ax.set_title(f"{world}, {_robots(n)}\n{len(seeds)} seeds where both succeeded", fontsize=10)
+        title = f"{world}, {robots_label(n)}\n{len(seeds)} seeds where both succeeded"
+        ax.set_title(title, fontsize=10)
     return _png(fig)
 
 
@@ -539,6 +545,7 @@ def errorbar_plot(
     title: str,
     dashed: Iterable[str] = (),
     xticks: Sequence[float] | None = None,
+    log_x: bool = False,
 ) -> bytes:
     """Mean cost on successes vs ``x``, with 95% CI error bars, one line per label.
 
@@ -548,6 +555,7 @@ def errorbar_plot(
         title: Title of the plot.
         dashed: Labels drawn dashed (reference lines such as the known map).
         xticks: Ticks of the x axis (default: matplotlib's).
+        log_x: Logarithmic x axis.
 
     Returns:
         PNG bytes (deterministic).
@@ -578,8 +586,10 @@ def errorbar_plot(
             capsize=3,
             linestyle="--" if label in dashed else "-",
         )
+    if log_x:
+        ax.set_xscale("log")
     if xticks is not None:
-        ax.set_xticks(list(xticks))
+        ax.set_xticks(list(xticks), [f"{x:g}" for x in xticks])
     ax.set_xlabel(xlabel)
     ax.set_ylabel("mean cost on successes [m] (95% CI)")
     ax.set_title(title, fontsize=10)
@@ -668,7 +678,7 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
         lines += [
             f"Last invocation: {run['episodes_run']} episodes in {run['run_wall_s']:.1f} s"
             f" with {run.get('workers')} workers, backend {run.get('backend', 'local')}"
-            f" ({_f(rate, 1)} episodes per minute).",
+            f" ({fmt(rate, 1)} episodes per minute).",
             "",
         ]
     full = info.get("full")
@@ -693,7 +703,7 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
         ]
         for t in info["timing"]
     ]
-    lines += _table(
+    lines += md_table(
         [
             "world",
             "planner",
@@ -715,6 +725,20 @@ def timing_markdown(info: Mapping[str, Any]) -> str:
 
 
 # ---- writing ------------------------------------------------------------------------------
+
+
+def plot_names(
+    cells: Mapping[tuple[str, str, int], CellStats],
+) -> tuple[list[tuple[str, str, str, str]], dict[str, str]]:
+    """The plots of a leaderboard: ``(world, a, b, file)`` scatters and world -> team plot."""
+    scatters = []
+    team_plots = {}
+    for world in sorted({w for w, _, _ in cells}):
+        planners = sorted({p for w, p, _ in cells if w == world})
+        for a, b in itertools.combinations(planners, 2):
+            scatters.append((world, a, b, f"scatter_{world}_{a}_vs_{b}.png"))
+        team_plots[world] = f"cost_vs_robots_{world}.png"
+    return scatters, team_plots
 
 
 def write_all(
@@ -739,16 +763,12 @@ def write_all(
     cells = cell_stats(records, config)
     diffs = paired_diffs(records)
     written = []
-    plots = []
-    team_plots = {}
-    for world in sorted({w for w, _, _ in cells}):
-        planners = sorted({p for w, p, _ in cells if w == world})
-        for a, b in itertools.combinations(planners, 2):
-            name = f"scatter_{world}_{a}_vs_{b}.png"
-            written.append(atomic_write_bytes(out / name, scatter_png(records, world, a, b)))
-            plots.append(name)
-        team_plots[world] = f"cost_vs_robots_{world}.png"
-        written.append(atomic_write_bytes(out / team_plots[world], team_size_png(cells, world)))
+    scatters, team_plots = plot_names(cells)
+    for world, a, b, name in scatters:
+        written.append(atomic_write_bytes(out / name, scatter_png(records, world, a, b)))
+    for world, name in team_plots.items():
+        written.append(atomic_write_bytes(out / name, team_size_png(cells, world)))
+    plots = [name for *_, name in scatters]
     written.append(
         atomic_write_text(out / "LEADERBOARD.md", markdown(cells, diffs, config, plots, team_plots))
     )

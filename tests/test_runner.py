@@ -97,6 +97,12 @@ from benchmarks import run as bench
 from tests.test_runner import SLOW_PLANNERS, settings
 bench.run_benchmark(settings(sys.argv[1]), planners=SLOW_PLANNERS)
 """
+INTERRUPTED_CLI = """
+import sys
+from benchmarks import run as bench
+from tests.test_runner import SLOW_PLANNERS
+raise SystemExit(bench.main(sys.argv[1:], planners=SLOW_PLANNERS))
+"""
 
 
 def settings(out, **kwargs):
@@ -143,10 +149,16 @@ def test_tiny_run_writes_every_file(tmp_path):
         assert r["decision_ms_mean"] >= 0 and r["wall_s"] > 0
         if r["planner"] == "greedy":
             assert r["success"] and r["cost_m"] > 0
+            assert r["elapsed_m"] == pytest.approx(r["cost_m"])
         else:
             assert not r["success"] and r["cost_m"] is None and r["steps"] == 40
+            step_m = leaderboard.step_length_m(r["world"], {"small_worlds": True})
+            assert r["elapsed_m"] == pytest.approx(40 * step_m)
+    for world in ("office", "maze"):
+        assert (out / f"cost_vs_robots_{world}.png").stat().st_size > 0
     text = (out / "LEADERBOARD.md").read_text()
     assert "## office" in text and "## maze" in text and "3/3 (100%)" in text
+    assert "(cost_vs_robots_maze.png)" in text and "### Mean cost counting failures" in text
     csv = (out / "leaderboard.csv").read_text().splitlines()
     assert len(csv) == 1 + 2 * 2 * 2
     assert json.loads((out / "config.json").read_text())["small_worlds"] is True
@@ -192,6 +204,44 @@ def test_resume_after_sigkill(tmp_path):
     assert 3 <= len(records(killed)) < 24
     bench.run_benchmark(settings(killed), planners=PLANNERS)
     rs = records(killed)
+    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert untimed(rs) == untimed(records(full))
+
+
+def test_sigint_stops_cleanly_and_resumes(tmp_path):
+    interrupted, full = tmp_path / "interrupted", tmp_path / "full"
+    bench.run_benchmark(settings(full), planners=PLANNERS)
+    argv = ["--worlds", "office", "maze", "--planners", "greedy", "stay", "--robots", "1", "2"]
+    argv += ["--seeds", "2000-2002", "--workers", "2", "--out", str(interrupted), "--small"]
+    argv += ["--max-cycles", "40", "--no-progress"]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", INTERRUPTED_CLI, *argv],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 90
+        results = interrupted / "results.jsonl"
+        while not (results.exists() and results.read_text().count("\n") >= 1):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert "interrupted:" in err and "run the same command again to resume" in err
+    text = results.read_text()
+    assert text.endswith("\n")
+    done = records(interrupted)  # every line is whole JSON
+    assert 1 <= len(done) < 24
+    assert len({bench.record_key(r) for r in done}) == len(done)
+    bench.run_benchmark(settings(interrupted), planners=PLANNERS)
+    rs = records(interrupted)
     assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
     assert untimed(rs) == untimed(records(full))
 
@@ -244,6 +294,25 @@ def test_bad_settings_raise_clearly(tmp_path, kwargs, message):
     assert not (tmp_path / "out").exists()
 
 
+def test_backend_settings_raise_clearly(tmp_path, monkeypatch):
+    with pytest.raises(ValueError, match=r"unknown backend 'dask'; allowed: \['local', 'ray'\]"):
+        bench.run_benchmark(settings(tmp_path / "a", backend="dask"), planners=PLANNERS)
+    with pytest.raises(ValueError, match="address 'auto' needs backend 'ray'"):
+        bench.run_benchmark(settings(tmp_path / "b", address="auto"), planners=PLANNERS)
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed
+    with pytest.raises(RuntimeError, match=r'pip install -e "\.\[ray\]"'):
+        bench.run_benchmark(settings(tmp_path / "c", backend="ray"), planners=PLANNERS)
+    assert not any((tmp_path / name).exists() for name in "abc")
+
+
+def test_importing_the_runner_does_not_import_ray():
+    code = (
+        "import sys, benchmarks.run, benchmarks.sweep, benchmarks.full, benchmarks.leaderboard;"
+        "import agents.learning.generate; assert 'ray' not in sys.modules, 'ray imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, timeout=60)
+
+
 def test_cli_errors_are_usage_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         bench.main(["--seeds", "2000-19", "--out", str(tmp_path)])
@@ -258,10 +327,16 @@ def test_cli_settings():
     s = bench.parse_settings(["--quick", "--robots", "2", "--no-progress", "--max-cycles", "9"])
     assert s.small_worlds and s.seeds == bench.QUICK_SEEDS and s.robots == (2,)
     assert not s.progress and s.max_cycles == 9
+    assert (s.backend, s.address) == ("local", None)
     assert s.out_dir == bench.DEFAULT_SMALL_OUT
     assert bench.parse_settings([]).out_dir == bench.DEFAULT_OUT
     assert bench.parse_settings([]).seeds == bench.TEST_SEEDS
     assert "Team sizes." in bench.build_parser().format_help()
+    s = bench.parse_settings(["--backend", "ray", "--address", "auto"])
+    assert (s.backend, s.address) == ("ray", "auto")
+    config = bench.run_config(s)  # where episodes run does not change results
+    assert "backend" not in json.dumps(config) and "address" not in json.dumps(config)
+    assert config == bench.run_config(bench.parse_settings([]))
 
 
 def test_failing_planner_is_recorded_and_the_run_goes_on(tmp_path):
@@ -312,6 +387,34 @@ def test_leaderboard_statistics():
     lo, hi = stats.t.interval(0.95, 2, loc=-7 / 3, scale=stats.sem([-2, -1, -4]))
     assert (diff.ci_low_m, diff.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
     assert leaderboard.paper_ratio("office", "mrlsp", 2) == pytest.approx(145.28 / 129.48)
+    # Counting failures: the failed seed 9 (no elapsed_m: an old record) costs its steps.
+    rs[-1]["steps"] = 10
+    step_m = leaderboard.step_length_m("office", {"small_worlds": False})
+    assert step_m == pytest.approx(1.8 * 0.5)
+    a = leaderboard.cell_stats(rs, {"small_worlds": False})[("office", "a", 2)]
+    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 10 * step_m) / 4)
+    rs[-1]["elapsed_m"] = 7.0
+    a = leaderboard.cell_stats(rs)[("office", "a", 2)]
+    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 7) / 4)
+    assert a.ci_all_low_m < a.mean_all_m < a.ci_all_high_m
+
+
+def test_unknown_planner_renders_with_dashes_for_paper_columns(tmp_path):
+    rs = [
+        dict(world="maze", planner=p, robots=n, seed=s, success=True, cost_m=c + s, error=None)
+        for p, c in (("rl", 30.0), ("known_map", 20.0), ("mrlsp", 25.0))
+        for n in (1, 2)
+        for s in (0, 1)
+    ]
+    config = {"small_worlds": True, "env": {}}
+    leaderboard.write_all(tmp_path, rs, config)
+    text = (tmp_path / "LEADERBOARD.md").read_text()
+    rl_rows = [line for line in text.splitlines() if line.startswith("| rl |")]
+    assert any(row.endswith("| — | — |") for row in rl_rows), rl_rows  # paper costs
+    assert any(" / — " in row for row in rl_rows), rl_rows  # paper ratios
+    csv = (tmp_path / "leaderboard.csv").read_text()
+    assert "maze,rl,1,2,2,0,1.000000" in csv
+    assert (tmp_path / "cost_vs_robots_maze.png").stat().st_size > 0
 
 
 def test_register_planner_and_real_planners_on_small_worlds(tmp_path):
@@ -373,3 +476,35 @@ def test_small_leaderboard_example(tmp_path):
         timeout=120,
     )
     assert "# Leaderboard" in result.stdout
+
+
+def test_full_leaderboard_with_gallery_and_summary(tmp_path):
+    from benchmarks import full
+
+    s = settings(tmp_path, planners=("greedy", "stay"), seeds="2000", robots=(1, 2, 3))
+    summary = full.run_full(s, planners=PLANNERS, command="python -m benchmarks.full --small")
+    assert summary == tmp_path / "SUMMARY.md"  # not the committed page: --out is not default
+    assert len(records(tmp_path)) == 2 * 2 * 3
+    names = sorted(p.name for p in (tmp_path / "videos").iterdir())
+    assert len(names) == 2 * 2 * 3 * 2
+    assert "office_greedy_3robots_2000.mp4" in names and "maze_stay_1robots_2000.png" in names
+    for name in names:
+        assert (tmp_path / "videos" / name).stat().st_size > 0
+    assert (tmp_path / "videos" / "maze_stay_1robots_2000.png").read_bytes()[:4] == b"\x89PNG"
+    text = summary.read_text()
+    for needle in ("Command: `python -m benchmarks.full --small`", "Commit: `", "Machine: "):
+        assert needle in text
+    assert "## Video gallery" in text and "## maze" in text and "Wall time:" in text
+    links = [part.split(")")[0] for part in text.split("](")[1:]]
+    assert links and all((summary.parent / link).exists() for link in links), links
+    gallery = (tmp_path / "GALLERY.md").read_text()
+    assert "(videos/office_greedy_2robots_2000.mp4)" in gallery
+    info = json.loads((tmp_path / "run_info.json").read_text())
+    assert info["full"]["videos"] == 12 and info["full"]["wall_s"] > 0
+    assert "Whole leaderboard" in (tmp_path / "TIMING.md").read_text()
+    # Resuming records nothing again and keeps the leaderboard as it was.
+    board = (tmp_path / "LEADERBOARD.md").read_bytes()
+    full.run_full(s, planners=PLANNERS)
+    info = json.loads((tmp_path / "run_info.json").read_text())
+    assert info["full"]["videos"] == 0
+    assert (tmp_path / "LEADERBOARD.md").read_bytes() == board

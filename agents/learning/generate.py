@@ -12,6 +12,10 @@ an interrupted run resumes where it stopped: finished shards are kept) and
 ``manifest.json`` with the settings, the seeds and per-map counts. A folder made with
 other settings is refused. Test maps (seeds 2000-2099) are refused.
 
+Maps run in local worker processes, or as Ray tasks with ``--backend ray`` (``--address
+auto`` for a cluster; :mod:`benchmarks.backends`, ``docs/ray_cluster.md``); the workers
+send their samples back and only this process writes the shards.
+
 Example:
     python -m agents.learning.generate --world office --seeds 1000-1499 --out data/office
 """
@@ -21,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import multiprocessing
 import os
 import sys
 import time
@@ -254,17 +257,12 @@ def _read_shard(path: Path) -> dict[str, np.ndarray] | None:
     return arrays if len(sizes) == 1 else None
 
 
-def _worker(job: tuple[GenerateSettings, int, str]) -> tuple[int, int, float, list[float]]:
-    settings, seed, out = job
+def _worker(job: tuple[GenerateSettings, int]) -> tuple[int, dict[str, np.ndarray], float]:
+    """One map's samples and generation time [s]; the driver writes the shard."""
+    settings, seed = job
     started = time.perf_counter()
     arrays = generate_map(settings, seed)
-    _write_shard(shard_path(Path(out), seed), arrays)
-    return (
-        seed,
-        len(arrays["prob_feasible"]),
-        time.perf_counter() - started,
-        arrays["episode"].tolist(),
-    )
+    return seed, arrays, time.perf_counter() - started
 
 
 def _check_manifest(out: Path, settings: GenerateSettings) -> dict[str, Any]:
@@ -301,6 +299,8 @@ def generate(
     out: str | os.PathLike[str],
     workers: int = 2,
     progress: bool = True,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
     """Generate (or finish generating) the data set of ``seeds`` in ``out``.
 
@@ -308,14 +308,23 @@ def generate(
         settings: The data settings.
         seeds: Training map seeds (test seeds 2000-2099 are refused).
         out: Output folder (created); shards already there are kept.
-        workers: Worker processes (0: in this process).
+        workers: Worker processes (0: in this process); with ``backend="ray"``, the
+            CPUs of the local Ray instance it starts (0: all).
         progress: Show a progress bar when stderr is a terminal.
+        backend: ``"local"`` or ``"ray"`` (:func:`benchmarks.backends.map_unordered`).
+        address: Ray address (``"auto"``, ``"ray://HOST:10001"``); ``None``: local.
 
     Returns:
         The manifest (also written to ``out/manifest.json``).
+
+    Raises:
+        ValueError: Test seeds, other settings in ``out``, or bad backend settings.
+        RuntimeError: ``backend="ray"`` without Ray installed.
     """
+    from benchmarks.backends import check_backend, map_unordered
     from mrlsp_env.io import atomic_write_json
 
+    check_backend(backend, workers, address)
     seeds = check_training_seeds(seeds)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -323,18 +332,17 @@ def generate(
     maps: dict[str, Any] = manifest["maps"]
     todo = [s for s in seeds if str(s) not in maps or _read_shard(shard_path(out, s)) is None]
     manifest["seeds"] = sorted(set(manifest.get("seeds", [])) | set(seeds))
-    jobs = [(settings, s, str(out)) for s in todo]
+    jobs = [(settings, s) for s in todo]
     started = time.perf_counter()
     bar = progress_bar(len(seeds), "generate", "map", progress, initial=len(seeds) - len(todo))
+    local_serial = backend == "local" and len(jobs) <= 1
+    results = map_unordered(_worker, jobs, backend, 0 if local_serial else workers, address)
     try:
-        if workers <= 0 or len(jobs) <= 1:
-            results = map(_worker, jobs)
-        else:
-            pool = multiprocessing.get_context("spawn").Pool(workers)
-            results = pool.imap_unordered(_worker, jobs)
-        for seed, count, wall, episode in results:
+        for seed, arrays, wall in results:
+            _write_shard(shard_path(out, seed), arrays)
+            episode = arrays["episode"]
             maps[str(seed)] = {
-                "samples": count,
+                "samples": len(arrays["prob_feasible"]),
                 "wall_s": round(wall, 3),
                 "steps": int(episode[0]),
                 "success": bool(episode[1]),
@@ -344,9 +352,7 @@ def generate(
             if len(maps) % 10 == 0:
                 atomic_write_json(out / MANIFEST_FILE, _finish(manifest))
     finally:
-        if workers > 0 and len(jobs) > 1:
-            pool.close()
-            pool.join()
+        getattr(results, "close", lambda: None)()
         bar.close()
         manifest["last_run"] = {
             "maps": len(jobs),
@@ -405,6 +411,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, help="output folder (default data/<world>)")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--backend", choices=("local", "ray"), default="local", help="where maps run"
+    )
+    parser.add_argument(
+        "--address", default=None, help="Ray address with --backend ray (auto, ray://HOST:10001)"
+    )
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--robots", type=int, default=1, help="team size of the driving planner")
     parser.add_argument("--max-cycles", type=int, default=1000, help="step limit per map")
@@ -417,8 +429,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         seeds = parse_seeds(args.seeds)
         out = args.out or Path("data") / (f"{args.world}_small" if args.small else args.world)
-        manifest = generate(settings, seeds, out, args.workers, not args.no_progress)
-    except ValueError as err:
+        manifest = generate(
+            settings,
+            seeds,
+            out,
+            args.workers,
+            not args.no_progress,
+            backend=args.backend,
+            address=args.address,
+        )
+    except (ValueError, RuntimeError) as err:
         parser.error(str(err))
     _log.info(
         "%d maps, %d samples in %s (%.1f s this run)",

@@ -1,0 +1,87 @@
+"""The Ray backend: same results as the local process pool (timing fields aside)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchmarks import backends
+from benchmarks import run as bench
+from tests.test_runner import records, untimed
+
+ray = pytest.importorskip("ray")
+
+BYTE_IDENTICAL = ("LEADERBOARD.md", "leaderboard.csv", "paired.csv", "cost_vs_robots_maze.png")
+
+
+@pytest.fixture(scope="module")
+def ray_instance():
+    """One local Ray instance for the module (starting one takes seconds)."""
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def _settings(out, backend):
+    return bench.Settings(
+        worlds=("maze",),
+        planners=("known_map", "optimistic"),
+        robots=(1, 2),
+        seeds="2000-2002",
+        workers=2,
+        backend=backend,
+        out=out,
+        small=True,
+        max_cycles=150,
+        progress=False,
+    )
+
+
+def _square(x):
+    return x * x
+
+
+def test_ray_instance_started_and_stopped_by_the_backend():
+    # Before the module's fixture: map_unordered starts a local instance and stops it.
+    assert not ray.is_initialized()
+    got = list(backends.map_unordered(_square, [1, 2, 3], backend="ray", workers=1))
+    assert sorted(got) == [1, 4, 9]
+    assert not ray.is_initialized()
+
+
+def test_map_unordered_on_ray_yields_every_result(ray_instance):
+    got = list(backends.map_unordered(_square, list(range(7)), backend="ray"))
+    assert sorted(got) == [x * x for x in range(7)]
+
+
+def test_ray_backend_gives_the_local_results(ray_instance, tmp_path):
+    local = bench.run_benchmark(_settings(tmp_path / "local", "local"))
+    remote = bench.run_benchmark(_settings(tmp_path / "ray", "ray"))
+    rs_local, rs_ray = records(local), records(remote)
+    assert len(rs_local) == len(rs_ray) == 2 * 2 * 3
+    assert untimed(rs_ray) == untimed(rs_local)
+    assert all(r["error"] is None for r in rs_ray)
+    for name in BYTE_IDENTICAL:
+        assert (remote / name).read_bytes() == (local / name).read_bytes(), name
+    assert (remote / "config.json").read_bytes() == (local / "config.json").read_bytes()
+    # Resuming on the other backend runs nothing.
+    before = (remote / "results.jsonl").read_text()
+    bench.run_benchmark(_settings(remote, "local"))
+    assert (remote / "results.jsonl").read_text() == before
+
+
+def test_generate_on_ray_writes_the_local_shards(ray_instance, tmp_path):
+    from agents.learning import generate
+
+    settings = generate.GenerateSettings(world="maze", small=True, max_cycles=40)
+    seeds = [1000, 1001]
+    generate.generate(settings, seeds, tmp_path / "local", workers=2, progress=False)
+    generate.generate(settings, seeds, tmp_path / "ray", progress=False, backend="ray")
+    for seed in seeds:
+        with (
+            np.load(generate.shard_path(tmp_path / "local", seed)) as a,
+            np.load(generate.shard_path(tmp_path / "ray", seed)) as b,
+        ):
+            assert sorted(a.files) == sorted(b.files)
+            for name in a.files:
+                np.testing.assert_array_equal(a[name], b[name], err_msg=name)
