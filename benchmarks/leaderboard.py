@@ -5,8 +5,11 @@ Run::
     python -m benchmarks.leaderboard benchmarks/results/leaderboard
 
 to rebuild the files of a results folder (``benchmarks.run`` does this after its
-episodes). ``LEADERBOARD.md``, ``leaderboard.csv``, ``paired.csv`` and the scatter plots
-are a pure function of ``results.jsonl`` and ``config.json``: the same results give
+episodes); a rebuild keeps the run's command, commit, machine and wall time in
+``run_info.json`` and ``TIMING.md``.
+
+``LEADERBOARD.md``, ``leaderboard.csv``, ``paired.csv`` and the plots are a pure
+function of ``results.jsonl`` and ``config.json``: the same results give
 byte-identical files. What measures time or names the machine (planner time per step,
 episodes per minute, command, commit, machine) goes to ``TIMING.md`` and
 ``run_info.json`` instead.
@@ -754,7 +757,9 @@ def write_all(
         records: The episode records (any order).
         config: The run configuration of ``config.json``.
         run: About the invocation (``command``, ``episodes_run``, ``run_wall_s``,
-            ``workers``), for ``run_info.json`` and ``TIMING.md``.
+            ``workers``, ``backend``), for ``run_info.json`` and ``TIMING.md``; ``None``
+            keeps the run information already in ``run_info.json`` (a rebuild) and
+            adds ``rebuilt`` (commit and date).
 
     Returns:
         The files written.
@@ -774,13 +779,20 @@ def write_all(
     )
     written.append(atomic_write_text(out / "leaderboard.csv", csv_text(cells)))
     written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs)))
-    info = {
+    now = {
         "commit": _git_commit(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": machine(),
-        "run": dict(run or {}),
-        "timing": timing(records),
     }
+    stored = out / "run_info.json"
+    if run is None and stored.exists():
+        # A rebuild of the tables: the run's command, commit, machine and wall time stay.
+        info = {
+            **json.loads(stored.read_text(encoding="utf-8")),
+            "timing": timing(records),
+            "rebuilt": now,
+        }
+    else:
+        info = {**now, "machine": machine(), "run": dict(run or {}), "timing": timing(records)}
     written.append(atomic_write_json(out / "run_info.json", info))
     written.append(atomic_write_text(out / "TIMING.md", timing_markdown(info)))
     return written
@@ -798,10 +810,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"{config_path} not found: is {args.folder} a benchmarks.run folder?")
     config = json.loads(config_path.read_text(encoding="utf-8"))
     records = load_results(args.folder / RESULTS_FILE)
-    command = "python -m benchmarks.leaderboard" + "".join(
-        f" {a}" for a in (sys.argv[1:] if argv is None else argv)
-    )
-    write_all(args.folder, records, config, run={"command": command})
+    write_all(args.folder, records, config, run=None)
     sys.stdout.write((args.folder / "LEADERBOARD.md").read_text(encoding="utf-8"))
     return 0
 

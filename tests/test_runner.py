@@ -444,8 +444,11 @@ def test_video(tmp_path):
 
 
 def test_leaderboard_cli_rebuilds_identical_tables(tmp_path):
-    out = bench.run_benchmark(settings(tmp_path, worlds=("maze",)), planners=PLANNERS)
+    out = bench.run_benchmark(
+        settings(tmp_path, worlds=("maze",)), planners=PLANNERS, command="the run"
+    )
     before = (out / "LEADERBOARD.md").read_bytes()
+    plot = (out / "cost_vs_robots_maze.png").read_bytes()
     (out / "LEADERBOARD.md").unlink()
     subprocess.run(
         [sys.executable, "-m", "benchmarks.leaderboard", str(out)],
@@ -455,6 +458,10 @@ def test_leaderboard_cli_rebuilds_identical_tables(tmp_path):
         timeout=60,
     )
     assert (out / "LEADERBOARD.md").read_bytes() == before
+    assert (out / "cost_vs_robots_maze.png").read_bytes() == plot
+    info = json.loads((out / "run_info.json").read_text())
+    assert info["run"]["command"] == "the run" and "rebuilt" in info  # the run's facts stay
+    assert "Command: `the run`" in (out / "TIMING.md").read_text()
 
 
 def test_small_leaderboard_example(tmp_path):
