@@ -293,4 +293,8 @@ def main(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    # Run the importable module's main, not this __main__ copy: Ray pickles functions
+    # and classes of __main__ by value (with their module's globals), which fails.
+    from benchmarks.full import main as _main
+
+    raise SystemExit(_main())

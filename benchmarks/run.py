@@ -657,4 +657,8 @@ def interrupted_message(out: Path) -> str:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    # Run the importable module's main, not this __main__ copy: Ray pickles functions
+    # and classes of __main__ by value (with their module's globals), which fails.
+    from benchmarks.run import main as _main
+
+    raise SystemExit(_main())

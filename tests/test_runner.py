@@ -209,11 +209,16 @@ def test_resume_after_sigkill(tmp_path):
 
 
 def test_sigint_stops_cleanly_and_resumes(tmp_path):
+    interrupt_and_resume(tmp_path, "local")
+
+
+def interrupt_and_resume(tmp_path, backend):
+    """Ctrl-C a run of ``backend`` after its first record, check it, resume it."""
     interrupted, full = tmp_path / "interrupted", tmp_path / "full"
     bench.run_benchmark(settings(full), planners=PLANNERS)
     argv = ["--worlds", "office", "maze", "--planners", "greedy", "stay", "--robots", "1", "2"]
     argv += ["--seeds", "2000-2002", "--workers", "2", "--out", str(interrupted), "--small"]
-    argv += ["--max-cycles", "40", "--no-progress"]
+    argv += ["--max-cycles", "40", "--no-progress", "--backend", backend]
     proc = subprocess.Popen(
         [sys.executable, "-c", INTERRUPTED_CLI, *argv],
         cwd=ROOT,

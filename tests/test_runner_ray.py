@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from benchmarks import backends
 from benchmarks import run as bench
-from tests.test_runner import records, untimed
+from tests.test_runner import ROOT, interrupt_and_resume, records, untimed
 
 ray = pytest.importorskip("ray")
 
@@ -85,3 +88,25 @@ def test_generate_on_ray_writes_the_local_shards(ray_instance, tmp_path):
             assert sorted(a.files) == sorted(b.files)
             for name in a.files:
                 np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_sigint_on_ray_stops_cleanly_and_resumes(tmp_path):
+    # A driver in a subprocess, with its own local Ray instance.
+    interrupt_and_resume(tmp_path, "ray")
+
+
+def test_cli_on_ray(tmp_path):
+    # `python -m` runs the module as __main__; its functions must still reach the workers.
+    argv = ["--worlds", "maze", "--planners", "known_map", "--robots", "1", "--seeds", "2000"]
+    argv += ["--small", "--out", str(tmp_path), "--workers", "1", "--backend", "ray"]
+    result = subprocess.run(
+        [sys.executable, "-m", "benchmarks.run", *argv, "--no-progress"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "# Leaderboard" in result.stdout
+    (record,) = records(tmp_path)
+    assert record["success"] and record["error"] is None
