@@ -7,9 +7,12 @@ sweeps (:mod:`benchmarks.sweep`) and the data generator
 - ``local``: a ``spawn`` process pool of ``workers`` processes on this machine, or this
   process itself with ``workers=0`` (for debugging).
 - ``ray``: one Ray task per item (``num_cpus=1`` each) on a Ray instance: the one this
-  process is already connected to, else a new local instance (``address=None``), else
-  the cluster at ``address`` (``"auto"``, ``"ray://head:10001"``, ...). Ray is optional
-  (``pip install -e ".[ray]"``) and imported only when this backend is used.
+  process is already connected to; else, with ``address``, the cluster there
+  (``"auto"``, ``"ray://head:10001"``, ...); else a new local instance of ``workers``
+  CPUs, stopped at the end; with ``workers=0`` and no address, Ray's own choice (the
+  cluster of ``ray start`` on this machine or ``RAY_ADDRESS`` if any, else a new
+  instance of every CPU). Ray is optional (``pip install -e ".[ray]"``) and imported
+  only when this backend is used.
 
 The caller (the *driver*) gets every result back and is the only one that writes
 files, so a cluster's nodes need no shared file system. On ``KeyboardInterrupt``
@@ -84,8 +87,8 @@ def map_unordered(
             another machine with ``ray``.
         items: Its picklable arguments.
         backend: ``"local"`` or ``"ray"`` (see the module docstring).
-        workers: Local worker processes (0: in this process); with ``ray``, the CPUs of
-            a local instance started here (0: every CPU).
+        workers: Local worker processes (0: in this process); with ``ray`` and no
+            address, the CPUs of the local instance started here (0: see above).
         address: Ray address (``None``: the connected or a new local instance).
 
     Raises:
@@ -162,7 +165,8 @@ def _ray_map(
     if not ray.is_initialized():
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True}
         if address is None and workers > 0:
-            kwargs["num_cpus"] = workers
+            # A private instance of `workers` CPUs ("local": never someone's cluster).
+            address, kwargs["num_cpus"] = "local", workers
         ray.init(address=address, **kwargs)
         started = True
     elif address is not None:

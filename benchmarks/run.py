@@ -91,13 +91,14 @@ class Settings:
     """World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."""
     workers: int = 2
     """Worker processes; 0 runs the episodes in this process (for debugging). With
-    ``--backend ray``, the CPUs of the local Ray instance it starts (0: all)."""
+    ``--backend ray`` and no ``--address``, the CPUs of the local Ray instance it starts
+    (0: Ray's choice: a ``ray start`` cluster on this machine, else every CPU)."""
     backend: str = "local"
     """Where episodes run: ``local`` (worker processes here) or ``ray`` (Ray tasks;
     ``pip install -e ".[ray]"``). Results do not depend on it."""
     address: str | None = None
     """Ray address with ``--backend ray``: ``auto`` or ``ray://HOST:10001`` for a
-    cluster; by default a new local Ray instance."""
+    cluster; by default a new local Ray instance of ``--workers`` CPUs."""
     out: Path | None = None
     """Results folder; ``benchmarks/results/leaderboard`` (``leaderboard_small`` with
     ``--small``) by default."""
