@@ -26,7 +26,14 @@ import torch
 
 from agents.learning.model import NetConfig, SubgoalNet
 
-__all__ = ["CheckpointError", "load_checkpoint", "save_checkpoint", "weights_digest"]
+__all__ = [
+    "CheckpointError",
+    "load_checkpoint",
+    "read_weights_file",
+    "save_checkpoint",
+    "weights_digest",
+    "write_weights_file",
+]
 
 FORMAT = "mrlsp-subgoalnet"
 VERSION = 1
@@ -46,39 +53,31 @@ def weights_digest(state_dict: dict[str, torch.Tensor]) -> str:
     return digest.hexdigest()
 
 
-def save_checkpoint(
-    path: str | os.PathLike[str], net: SubgoalNet, world: str, metadata: dict[str, Any]
+def write_weights_file(
+    path: str | os.PathLike[str], header: dict[str, Any], state_dict: dict[str, torch.Tensor]
 ) -> Path:
-    """Write ``net``'s weights, config and ``metadata`` (JSON-ready) to ``path`` atomically."""
+    """Write ``header`` (strings and numbers), the tensors and their digest atomically.
+
+    The file is what :func:`read_weights_file` reads: ``header`` plus ``sha256`` and
+    ``state_dict``, saved by ``torch.save``.
+    """
     from mrlsp_env.io import atomic_write_bytes
 
-    state = {k: v.detach().cpu().clone() for k, v in net.state_dict().items()}
-    payload = {
-        "format": FORMAT,
-        "version": VERSION,
-        "world": str(world),
-        "net_config": json.dumps(net.config.to_dict(), sort_keys=True),
-        "metadata": json.dumps(metadata, sort_keys=True),
-        "sha256": weights_digest(state),
-        "state_dict": state,
-    }
+    state = {k: v.detach().cpu().clone() for k, v in state_dict.items()}
+    payload = {**header, "sha256": weights_digest(state), "state_dict": state}
     buffer = io.BytesIO()
     torch.save(payload, buffer)
     return atomic_write_bytes(path, buffer.getvalue())
 
 
-def load_checkpoint(path: str | os.PathLike[str]) -> tuple[SubgoalNet, dict[str, Any]]:
-    """Load a checkpoint safely; return the network (in eval mode) and its header.
-
-    Returns:
-        ``(net, info)`` where ``info`` holds ``world``, ``net_config``, ``metadata`` and
-        ``sha256``.
+def read_weights_file(path: str | os.PathLike[str], kind: str, version: int) -> dict[str, Any]:
+    """Load a weights-only file of format ``kind`` and ``version``, checking its digest.
 
     Raises:
         FileNotFoundError: ``path`` does not exist.
-        CheckpointError: the file is not a readable weights-only checkpoint (corrupt,
-            truncated, or holding pickled objects), is not a SubgoalNet checkpoint, fails
-            its checksum, or its weights do not fit the architecture it names.
+        CheckpointError: the file is not a readable weights-only file (corrupt,
+            truncated, or holding pickled objects), is of another format or version,
+            holds no tensors, or fails its checksum.
     """
     path = Path(path)
     if not path.exists():
@@ -97,17 +96,50 @@ def load_checkpoint(path: str | os.PathLike[str]) -> tuple[SubgoalNet, dict[str,
         raise CheckpointError(
             f"{path} is not a readable checkpoint (corrupt or truncated?): {err}"
         ) from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise CheckpointError(f"{path} is not a {FORMAT} checkpoint")
-    if payload.get("version") != VERSION:
+    if not isinstance(payload, dict) or payload.get("format") != kind:
+        raise CheckpointError(f"{path} is not a {kind} checkpoint")
+    if payload.get("version") != version:
         raise CheckpointError(
-            f"{path} has checkpoint version {payload.get('version')}; this code reads {VERSION}"
+            f"{path} has checkpoint version {payload.get('version')}; this code reads {version}"
         )
     state = payload.get("state_dict")
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise CheckpointError(f"{path} holds no state_dict of tensors")
     if weights_digest(state) != payload.get("sha256"):
         raise CheckpointError(f"{path} fails its checksum: the weights were altered or damaged")
+    return payload
+
+
+def save_checkpoint(
+    path: str | os.PathLike[str], net: SubgoalNet, world: str, metadata: dict[str, Any]
+) -> Path:
+    """Write ``net``'s weights, config and ``metadata`` (JSON-ready) to ``path`` atomically."""
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "world": str(world),
+        "net_config": json.dumps(net.config.to_dict(), sort_keys=True),
+        "metadata": json.dumps(metadata, sort_keys=True),
+    }
+    return write_weights_file(path, header, net.state_dict())
+
+
+def load_checkpoint(path: str | os.PathLike[str]) -> tuple[SubgoalNet, dict[str, Any]]:
+    """Load a checkpoint safely; return the network (in eval mode) and its header.
+
+    Returns:
+        ``(net, info)`` where ``info`` holds ``world``, ``net_config``, ``metadata`` and
+        ``sha256``.
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist.
+        CheckpointError: the file is not a readable weights-only checkpoint (corrupt,
+            truncated, or holding pickled objects), is not a SubgoalNet checkpoint, fails
+            its checksum, or its weights do not fit the architecture it names.
+    """
+    path = Path(path)
+    payload = read_weights_file(path, FORMAT, VERSION)
+    state = payload["state_dict"]
     try:
         config = NetConfig.from_dict(json.loads(payload["net_config"]))
         metadata = json.loads(payload["metadata"])

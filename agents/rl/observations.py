@@ -1,0 +1,299 @@
+"""Observation preprocessing for learning: what an RL policy sees of one robot.
+
+The raw observation of ``office_v0`` / ``maze_v0`` holds the whole team map, the
+full-size panorama and world coordinates. A policy shared by every robot (parameter
+sharing) needs a fixed-size, robot-centred view instead. :class:`ObservationConfig`
+says how it is made and :class:`RobotView` makes it:
+
+- ``map``: ``uint8[5, S, S]``, an egocentric crop of the team map centred on the robot
+  (``crop_cells`` wide, average-pooled by ``pool``) with channels free, occupied and
+  unknown (fraction of the pooled block, times 255; outside the world counts as
+  occupied), teammates and the goal (255 where one lies in the crop).
+- ``panorama`` (when ``panorama=True``): ``uint8[3, h, w]``, the panorama shrunk by
+  block averaging (``panorama_pool``), channels first.
+- ``vector``: ``float32[D]``: the goal relative to the robot (metres over
+  ``goal_scale_m``, clipped to +-4), its unit direction and ``log1p`` distance, the
+  robot's heading (cos, sin), the ``teammates`` closest teammates relative to the
+  robot (dx, dy, present) and the legal-move mask.
+
+"The robot frame" is the robot's position with the world's axes: actions are world
+headings (``2 pi a / num_headings``), panorama columns are world bearings, so rotating
+the view by the robot's heading would only make the policy learn to rotate back.
+
+Example:
+    >>> from mrlsp_env import maze_v0
+    >>> from mrlsp_env.maps import small_config
+    >>> env = maze_v0.parallel_env(world_config=small_config("maze"), camera=False)
+    >>> view = RobotView.from_env(env, ObservationConfig(panorama=False))
+    >>> obs, _ = env.reset(seed=1000)
+    >>> sorted(view.process(obs)["robot_0"])
+    ['map', 'vector']
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+from gymnasium import spaces
+
+from mrlsp_env.maps.common import check_positive_int
+
+__all__ = ["MAP_CHANNELS", "ObservationConfig", "RobotView", "robot_index"]
+
+#: Channels of the ``map`` entry, in order.
+MAP_CHANNELS: tuple[str, ...] = ("free", "occupied", "unknown", "teammates", "goal")
+_FREE, _OCCUPIED, _UNKNOWN = 0, 1, -1
+
+
+def robot_index(agent: str) -> int:
+    """The index ``i`` of agent ``"robot_i"``; ``ValueError`` for other names."""
+    prefix, _, number = str(agent).rpartition("_")
+    if prefix != "robot" or not number.isdigit():
+        raise ValueError(f"agent names must be 'robot_<i>', got {agent!r}")
+    return int(number)
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """How :class:`RobotView` builds a robot's learning observation.
+
+    Attributes:
+        crop_cells: Side of the egocentric map crop [cells]; a multiple of ``pool``.
+        pool: Average-pooling factor of the crop (``crop_cells / pool`` pixels a side).
+        panorama: Include the shrunk panorama (the env must have ``camera=True``).
+        panorama_pool: Block size of the panorama shrinking; must divide the camera's
+            height and width.
+        teammates: How many of the closest teammates the vector describes (absent ones
+            are zeros with ``present = 0``).
+        goal_scale_m: Scale of the relative positions in the vector [m].
+    """
+
+    crop_cells: int = 96
+    pool: int = 2
+    panorama: bool = True
+    panorama_pool: int = 4
+    teammates: int = 2
+    goal_scale_m: float = 50.0
+
+    def __post_init__(self) -> None:
+        """Check every field; raise ``TypeError``/``ValueError`` naming it."""
+        check_positive_int("crop_cells", self.crop_cells)
+        check_positive_int("pool", self.pool)
+        if self.crop_cells % self.pool:
+            raise ValueError(
+                f"crop_cells ({self.crop_cells}) must be a multiple of pool ({self.pool})"
+            )
+        if not isinstance(self.panorama, bool):
+            raise TypeError(f"panorama must be True or False, got {self.panorama!r}")
+        check_positive_int("panorama_pool", self.panorama_pool)
+        if isinstance(self.teammates, bool) or not isinstance(self.teammates, int):
+            raise TypeError(f"teammates must be an integer >= 0, got {self.teammates!r}")
+        if self.teammates < 0:
+            raise ValueError(f"teammates must be >= 0, got {self.teammates}")
+        scale = self.goal_scale_m
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
+            raise ValueError(f"goal_scale_m must be a positive number, got {scale!r}")
+
+    @property
+    def map_pixels(self) -> int:
+        """Side of the pooled map crop [pixels]."""
+        return self.crop_cells // self.pool
+
+    def to_json(self) -> str:
+        """The config as a JSON object (stored beside a trained policy)."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> ObservationConfig:
+        """Read a config written by :meth:`to_json`; unknown keys raise ``ValueError``."""
+        data = json.loads(text)
+        known = {f.name for f in dataclasses.fields(cls)}
+        if not isinstance(data, dict) or set(data) - known:
+            raise ValueError(f"not an ObservationConfig: {text!r}; allowed keys {sorted(known)}")
+        return cls(**data)
+
+
+class RobotView:
+    """Turns the env's raw observations into each robot's learning observation.
+
+    Args:
+        config: What to build.
+        resolution_m: Cell size of the world [m].
+        num_actions: Size of the env's action space (the mask length).
+        camera_shape: ``(height, width)`` of the env's panorama, or ``None`` when the
+            camera is off (then ``config.panorama`` must be False).
+    """
+
+    def __init__(
+        self,
+        config: ObservationConfig,
+        resolution_m: float,
+        num_actions: int,
+        camera_shape: tuple[int, int] | None,
+    ) -> None:
+        """Check that the env can give what ``config`` asks for, and build the space."""
+        self.config = config
+        self.resolution_m = float(resolution_m)
+        self.num_actions = int(num_actions)
+        if config.panorama:
+            if camera_shape is None:
+                raise ValueError(
+                    "ObservationConfig(panorama=True) needs the env's camera: create the "
+                    "env with camera=True, or use ObservationConfig(panorama=False)"
+                )
+            h, w = camera_shape
+            if h % config.panorama_pool or w % config.panorama_pool:
+                raise ValueError(
+                    f"panorama_pool ({config.panorama_pool}) must divide the camera size {h} x {w}"
+                )
+            self.panorama_shape: tuple[int, int] | None = (
+                h // config.panorama_pool,
+                w // config.panorama_pool,
+            )
+        else:
+            self.panorama_shape = None
+        self.vector_size = 7 + 3 * config.teammates + self.num_actions
+        self.observation_space = self._space()
+
+    @classmethod
+    def from_env(cls, env: Any, config: ObservationConfig | None = None) -> RobotView:
+        """The view for an ``office_v0`` / ``maze_v0`` ``ParallelEnv`` (possibly wrapped)."""
+        base = getattr(env, "unwrapped", env)
+        cfg = base.cfg
+        camera = (cfg.camera_height_px, cfg.camera_width_px) if cfg.camera else None
+        return cls(
+            config or ObservationConfig(),
+            float(base.world_config.resolution_m),
+            int(cfg.num_actions),
+            camera,
+        )
+
+    def _space(self) -> spaces.Dict:
+        s = self.config.map_pixels
+        entries: dict[str, spaces.Space] = {
+            "map": spaces.Box(0, 255, (len(MAP_CHANNELS), s, s), np.uint8),
+            "vector": spaces.Box(-5.0, 5.0, (self.vector_size,), np.float32),
+        }
+        if self.panorama_shape is not None:
+            entries["panorama"] = spaces.Box(0, 255, (3, *self.panorama_shape), np.uint8)
+        return spaces.Dict(entries)
+
+    # ---- building -------------------------------------------------------------------
+
+    def process(self, observations: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, dict]:
+        """Every robot's learning observation, from one step's raw observations."""
+        if not observations:
+            return {}
+        first = next(iter(observations.values()))
+        known = first["map"]
+        robots_xy = np.asarray(first["robots"], dtype=np.float64)
+        goal_xy = np.asarray(first["goal"], dtype=np.float64)
+        return {
+            agent: self.process_one(obs, robot_index(agent), known, robots_xy, goal_xy)
+            for agent, obs in observations.items()
+        }
+
+    def process_one(
+        self,
+        obs: Mapping[str, np.ndarray],
+        index: int,
+        known: np.ndarray | None = None,
+        robots_xy: np.ndarray | None = None,
+        goal_xy: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """The learning observation of robot ``index`` from its raw observation."""
+        known = obs["map"] if known is None else known
+        robots_xy = np.asarray(obs["robots"], np.float64) if robots_xy is None else robots_xy
+        goal_xy = np.asarray(obs["goal"], np.float64) if goal_xy is None else goal_xy
+        pose = np.asarray(obs["pose"], dtype=np.float64)
+        me = pose[:2]
+        out = {
+            "map": self._map(known, me, np.delete(robots_xy, index, axis=0), goal_xy),
+            "vector": self._vector(
+                pose, np.delete(robots_xy, index, axis=0), goal_xy, obs["action_mask"]
+            ),
+        }
+        if self.panorama_shape is not None:
+            if "panorama" not in obs:
+                raise ValueError("the observation has no 'panorama'; the env's camera is off")
+            out["panorama"] = self._panorama(obs["panorama"])
+        return out
+
+    def _cell(self, xy: np.ndarray) -> tuple[int, int]:
+        return int(math.floor(xy[1] / self.resolution_m)), int(
+            math.floor(xy[0] / self.resolution_m)
+        )
+
+    def _map(
+        self, known: np.ndarray, me: np.ndarray, mates_xy: np.ndarray, goal_xy: np.ndarray
+    ) -> np.ndarray:
+        cfg = self.config
+        size, half = cfg.crop_cells, cfg.crop_cells // 2
+        row, col = self._cell(me)
+        top, left = row - half, col - half
+        crop = np.full((size, size), _OCCUPIED, dtype=np.int8)
+        rows, cols = known.shape
+        r0, r1 = max(top, 0), min(top + size, rows)
+        c0, c1 = max(left, 0), min(left + size, cols)
+        if r0 < r1 and c0 < c1:
+            crop[r0 - top : r1 - top, c0 - left : c1 - left] = known[r0:r1, c0:c1]
+        p, s = cfg.pool, cfg.map_pixels
+        out = np.zeros((len(MAP_CHANNELS), s, s), dtype=np.uint8)
+        scale = 255.0 / (p * p)
+        for channel, value in enumerate((_FREE, _OCCUPIED, _UNKNOWN)):
+            counts = (crop == value).reshape(s, p, s, p).sum(axis=(1, 3))
+            out[channel] = np.rint(counts * scale).astype(np.uint8)
+        for channel, points in ((3, mates_xy), (4, goal_xy[None, :])):
+            for xy in points:
+                r, c = self._cell(xy)
+                pr, pc = (r - top) // p, (c - left) // p
+                if 0 <= pr < s and 0 <= pc < s:
+                    out[channel, pr, pc] = 255
+        return out
+
+    def _vector(
+        self, pose: np.ndarray, mates_xy: np.ndarray, goal_xy: np.ndarray, mask: np.ndarray
+    ) -> np.ndarray:
+        cfg = self.config
+        me = pose[:2]
+        rel = goal_xy - me
+        dist = float(np.hypot(*rel))
+        unit = rel / dist if dist > 0 else np.zeros(2)
+        parts = [
+            np.clip(rel / cfg.goal_scale_m, -4.0, 4.0),
+            unit,
+            [math.log1p(dist) / 5.0, math.cos(pose[2]), math.sin(pose[2])],
+        ]
+        mates = mates_xy - me
+        order = np.argsort(np.hypot(mates[:, 0], mates[:, 1]), kind="stable")
+        others = [mates[i] for i in order[: cfg.teammates]]
+        for k in range(cfg.teammates):
+            if k < len(others):
+                parts.append([*np.clip(others[k] / cfg.goal_scale_m, -4.0, 4.0), 1.0])
+            else:
+                parts.append([0.0, 0.0, 0.0])
+        parts.append(np.asarray(mask, dtype=np.float64))
+        return np.concatenate([np.asarray(x, dtype=np.float64).ravel() for x in parts]).astype(
+            np.float32
+        )
+
+    def _panorama(self, panorama: np.ndarray) -> np.ndarray:
+        assert self.panorama_shape is not None
+        h, w = self.panorama_shape
+        p = self.config.panorama_pool
+        if panorama.shape[:2] != (h * p, w * p):
+            raise ValueError(
+                f"panorama of shape {panorama.shape} does not match the camera "
+                f"{h * p} x {w * p} this view was built for"
+            )
+        # INTER_AREA with an integer factor is the block mean (rounded), 20x faster
+        # than numpy's mean over a reshaped view.
+        small = cv2.resize(np.ascontiguousarray(panorama), (w, h), interpolation=cv2.INTER_AREA)
+        return np.ascontiguousarray(small.transpose(2, 0, 1))
