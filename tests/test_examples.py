@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -75,3 +77,27 @@ def test_mrlsp_video_example(tmp_path):
     )
     assert "saved" in result.stdout
     assert out.stat().st_size > 1000
+
+
+def test_rl_small_example(tmp_path):
+    pytest.importorskip("sb3_contrib")
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "rl_small.py"),
+            "--timesteps",
+            "400",
+            "--episodes",
+            "1",
+            "--max-cycles",
+            "30",
+            "--out",
+            str(tmp_path / "rl"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    assert "random" in result.stdout and "ppo" in result.stdout
+    assert (tmp_path / "rl" / "policy.pt").exists() and (tmp_path / "rl" / "curves.png").exists()

@@ -33,6 +33,7 @@ from agents.rl.wrappers import RobotViewEnv, RobotViewParallelEnv  # noqa: E402
 from mrlsp_env import maze_v0, office_v0  # noqa: E402
 from mrlsp_env.maps import maze, small_config  # noqa: E402
 from mrlsp_env.wrappers.single_robot import SingleRobotEnv  # noqa: E402
+from tests.reference import dijkstra  # noqa: E402
 
 NO_PANO = ObservationConfig(crop_cells=32, pool=2, panorama=False)
 #: A straight corridor (one row of ten maze cells): the goal is at one end.
@@ -72,7 +73,9 @@ def random_actions(masks: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 def test_view_of_a_hand_built_observation():
     """Crop channels, out-of-world cells, teammate/goal marks and the vector, by hand."""
-    cfg = ObservationConfig(crop_cells=8, pool=2, panorama=False, teammates=2, goal_scale_m=10.0)
+    cfg = ObservationConfig(
+        crop_cells=8, pool=2, panorama=False, teammates=2, goal_scale_m=10.0, goal_progress=False
+    )
     view = RobotView(cfg, resolution_m=1.0, num_actions=5, camera_shape=None)
     known = np.full((6, 6), -1, np.int8)  # unknown
     known[2:4, 2:4] = 0  # free block around the robot
@@ -112,6 +115,30 @@ def test_view_of_a_hand_built_observation():
     assert view.observation_space.contains(out)
 
 
+def test_goal_progress_by_hand():
+    """Each move's change of the optimistic goal distance, on an open 9 x 9 room with one
+    wall cell, against distances worked out by hand."""
+    cfg = ObservationConfig(crop_cells=8, pool=2, panorama=False, teammates=0)
+    view = RobotView(cfg, resolution_m=1.0, num_actions=5, camera_shape=None, step_cells=2.0)
+    known = np.full((9, 9), -1, np.int8)  # all unknown: optimistic paths pass
+    known[4, 6] = 1  # a wall cell two cells right of the robot
+    obs = {
+        "map": known,
+        "pose": np.array([4.5, 4.5, 0.0], np.float32),  # cell (4, 4)
+        "robots": np.array([[4.5, 4.5]], np.float32),
+        "goal": np.array([8.5, 4.5], np.float32),  # cell (4, 8)
+        "action_mask": np.ones(5, np.int8),
+    }
+    progress = view.process({"robot_0": obs})["robot_0"]["vector"][-5:]
+    # A textbook Dijkstra gives the optimistic distances; moves of 2 cells along
+    # headings 0, pi/2, pi, 3 pi/2 land on cells (4, 6) (the wall), (6, 4), (4, 2), (2, 4).
+    d = dijkstra(known != 1, [(4, 8)])
+    expected = [1.5] + [(d[c] - d[4, 4]) / 2.0 for c in ((6, 4), (4, 2), (2, 4))] + [0.0]
+    np.testing.assert_allclose(progress, expected, atol=1e-6)
+    assert expected[2] == pytest.approx(1.0)  # straight away from the goal: one step worse
+    assert expected[1] == pytest.approx(expected[3])  # symmetric about the robot's row
+
+
 def test_teammates_at_the_same_cell_are_still_teammates():
     env = small_env("office", num_robots=3)
     view = RobotView.from_env(env, NO_PANO)
@@ -119,6 +146,7 @@ def test_teammates_at_the_same_cell_are_still_teammates():
     out = view.process(obs)
     for agent in env.possible_agents:
         assert out[agent]["vector"][7 + 2] == 1.0 and out[agent]["vector"][10 + 2] == 1.0
+    assert out["robot_0"]["vector"].shape == (7 + 6 + 17 + 17,)
 
 
 def test_panorama_is_block_averaged():

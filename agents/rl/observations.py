@@ -14,7 +14,18 @@ says how it is made and :class:`RobotView` makes it:
 - ``vector``: ``float32[D]``: the goal relative to the robot (metres over
   ``goal_scale_m``, clipped to +-4), its unit direction and ``log1p`` distance, the
   robot's heading (cos, sin), the ``teammates`` closest teammates relative to the
-  robot (dx, dy, present) and the legal-move mask.
+  robot (dx, dy, present), the legal-move mask and (``goal_progress=True``) the change
+  of the optimistic distance to the goal that each move would make, in step lengths
+  (clipped to +-1.5; 1.5 for moves into walls).
+
+The optimistic distance is the one the optimistic planner and the env's reward
+shaping use: the path length to the goal through every cell of the team map not known
+to be occupied. It is computed from observations only (the team map and the goal), once
+per step for the whole team. Without it, a reactive policy has to rediscover shortest
+paths from the map crop, which PPO did not manage within this machine's budget (the
+first maze policy stayed below a random walk's success rate); with it, the policy can
+learn when to follow the optimistic route and when the map, panorama and teammates say
+otherwise, which is the comparison the learned planners invite.
 
 "The robot frame" is the robot's position with the world's axes: actions are world
 headings (``2 pi a / num_headings``), panorama columns are world bearings, so rotating
@@ -43,6 +54,7 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 
+from mrlsp_env import grid
 from mrlsp_env.maps.common import check_positive_int
 
 __all__ = ["MAP_CHANNELS", "ObservationConfig", "RobotView", "robot_index"]
@@ -73,6 +85,8 @@ class ObservationConfig:
         teammates: How many of the closest teammates the vector describes (absent ones
             are zeros with ``present = 0``).
         goal_scale_m: Scale of the relative positions in the vector [m].
+        goal_progress: Add each move's change of the optimistic distance to the goal
+            to the vector.
     """
 
     crop_cells: int = 96
@@ -81,6 +95,7 @@ class ObservationConfig:
     panorama_pool: int = 4
     teammates: int = 2
     goal_scale_m: float = 50.0
+    goal_progress: bool = True
 
     def __post_init__(self) -> None:
         """Check every field; raise ``TypeError``/``ValueError`` naming it."""
@@ -90,8 +105,9 @@ class ObservationConfig:
             raise ValueError(
                 f"crop_cells ({self.crop_cells}) must be a multiple of pool ({self.pool})"
             )
-        if not isinstance(self.panorama, bool):
-            raise TypeError(f"panorama must be True or False, got {self.panorama!r}")
+        for name in ("panorama", "goal_progress"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         check_positive_int("panorama_pool", self.panorama_pool)
         if isinstance(self.teammates, bool) or not isinstance(self.teammates, int):
             raise TypeError(f"teammates must be an integer >= 0, got {self.teammates!r}")
@@ -126,9 +142,11 @@ class RobotView:
     Args:
         config: What to build.
         resolution_m: Cell size of the world [m].
-        num_actions: Size of the env's action space (the mask length).
+        num_actions: Size of the env's action space (the mask length); the last action
+            is "stay", the others headings ``2 pi a / (num_actions - 1)``.
         camera_shape: ``(height, width)`` of the env's panorama, or ``None`` when the
             camera is off (then ``config.panorama`` must be False).
+        step_cells: Length of one move [cells].
     """
 
     def __init__(
@@ -137,11 +155,15 @@ class RobotView:
         resolution_m: float,
         num_actions: int,
         camera_shape: tuple[int, int] | None,
+        step_cells: float = 1.8,
     ) -> None:
         """Check that the env can give what ``config`` asks for, and build the space."""
         self.config = config
         self.resolution_m = float(resolution_m)
         self.num_actions = int(num_actions)
+        self.step_cells = float(step_cells)
+        angles = 2 * np.pi * np.arange(self.num_actions - 1) / (self.num_actions - 1)
+        self._moves = self.step_cells * np.column_stack([np.sin(angles), np.cos(angles)])
         if config.panorama:
             if camera_shape is None:
                 raise ValueError(
@@ -159,7 +181,8 @@ class RobotView:
             )
         else:
             self.panorama_shape = None
-        self.vector_size = 7 + 3 * config.teammates + self.num_actions
+        progress = self.num_actions if config.goal_progress else 0
+        self.vector_size = 7 + 3 * config.teammates + self.num_actions + progress
         self.observation_space = self._space()
 
     @classmethod
@@ -173,6 +196,7 @@ class RobotView:
             float(base.world_config.resolution_m),
             int(cfg.num_actions),
             camera,
+            float(cfg.step_cells),
         )
 
     def _space(self) -> spaces.Dict:
@@ -195,10 +219,15 @@ class RobotView:
         known = first["map"]
         robots_xy = np.asarray(first["robots"], dtype=np.float64)
         goal_xy = np.asarray(first["goal"], dtype=np.float64)
+        field = self.goal_field(known, goal_xy) if self.config.goal_progress else None
         return {
-            agent: self.process_one(obs, robot_index(agent), known, robots_xy, goal_xy)
+            agent: self.process_one(obs, robot_index(agent), known, robots_xy, goal_xy, field)
             for agent, obs in observations.items()
         }
+
+    def goal_field(self, known: np.ndarray, goal_xy: np.ndarray) -> np.ndarray:
+        """Optimistic distance to the goal [cells] of every cell of the team map."""
+        return grid.distance_field(known != _OCCUPIED, [self._cell(goal_xy)])
 
     def process_one(
         self,
@@ -207,6 +236,7 @@ class RobotView:
         known: np.ndarray | None = None,
         robots_xy: np.ndarray | None = None,
         goal_xy: np.ndarray | None = None,
+        field: np.ndarray | None = None,
     ) -> dict[str, np.ndarray]:
         """The learning observation of robot ``index`` from its raw observation."""
         known = obs["map"] if known is None else known
@@ -214,11 +244,16 @@ class RobotView:
         goal_xy = np.asarray(obs["goal"], np.float64) if goal_xy is None else goal_xy
         pose = np.asarray(obs["pose"], dtype=np.float64)
         me = pose[:2]
+        vector = self._vector(
+            pose, np.delete(robots_xy, index, axis=0), goal_xy, obs["action_mask"]
+        )
+        if self.config.goal_progress:
+            if field is None:
+                field = self.goal_field(known, goal_xy)
+            vector = np.concatenate([vector, self._progress(field, me)])
         out = {
             "map": self._map(known, me, np.delete(robots_xy, index, axis=0), goal_xy),
-            "vector": self._vector(
-                pose, np.delete(robots_xy, index, axis=0), goal_xy, obs["action_mask"]
-            ),
+            "vector": vector,
         }
         if self.panorama_shape is not None:
             if "panorama" not in obs:
@@ -283,6 +318,25 @@ class RobotView:
         return np.concatenate([np.asarray(x, dtype=np.float64).ravel() for x in parts]).astype(
             np.float32
         )
+
+    def _progress(self, field: np.ndarray, me: np.ndarray) -> np.ndarray:
+        """Each move's change of the optimistic goal distance [steps]; 0 for "stay"."""
+        rows, cols = field.shape
+        here_rc = np.array([me[1], me[0]]) / self.resolution_m
+        here = field[self._cell(me)] if self._inside(self._cell(me), rows, cols) else np.inf
+        out = np.full(self.num_actions, 0.0)
+        for a, (dr, dc) in enumerate(self._moves):
+            r, c = int(math.floor(here_rc[0] + dr)), int(math.floor(here_rc[1] + dc))
+            there = field[r, c] if self._inside((r, c), rows, cols) else np.inf
+            if np.isfinite(there) and np.isfinite(here):
+                out[a] = np.clip((there - here) / self.step_cells, -1.5, 1.5)
+            else:
+                out[a] = 1.5
+        return out.astype(np.float32)
+
+    @staticmethod
+    def _inside(cell: tuple[int, int], rows: int, cols: int) -> bool:
+        return 0 <= cell[0] < rows and 0 <= cell[1] < cols
 
     def _panorama(self, panorama: np.ndarray) -> np.ndarray:
         assert self.panorama_shape is not None

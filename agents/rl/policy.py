@@ -215,7 +215,16 @@ def save_policy(
         "settings": settings.to_json(),
         "metadata": json.dumps(metadata, sort_keys=True),
     }
-    return write_weights_file(path, header, policy.state_dict())
+    return write_weights_file(path, header, _unaliased(policy.state_dict()))
+
+
+#: Prefixes under which SB3 lists the shared features extractor a second and third time.
+_ALIASES = ("pi_features_extractor.", "vf_features_extractor.")
+
+
+def _unaliased(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """``state`` without the alias entries of the shared features extractor."""
+    return {k: v for k, v in state.items() if not k.startswith(_ALIASES)}
 
 
 def load_policy(
@@ -241,8 +250,16 @@ def load_policy(
         raise CheckpointError(f"{path} has an unreadable policy header: {err}") from None
     view = RobotView(observation, 1.0, num_actions, camera_shape if observation.panorama else None)
     policy = build_policy(view.observation_space, num_actions, settings)
+    expected = set(_unaliased(policy.state_dict()))
+    state = _unaliased(payload["state_dict"])
+    if set(state) != expected:
+        missing, extra = sorted(expected - set(state)), sorted(set(state) - expected)
+        raise CheckpointError(
+            f"{path}: the weights do not fit the policy they name (missing {missing[:3]}, "
+            f"unexpected {extra[:3]})"
+        )
     try:
-        policy.load_state_dict(payload["state_dict"], strict=True)
+        policy.load_state_dict(state, strict=False)
     except RuntimeError as err:
         raise CheckpointError(
             f"{path}: the weights do not fit the policy they name: "
