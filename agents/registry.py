@@ -17,6 +17,7 @@ from agents.mrlsp import MRLSP100kAgent, MRLSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
+from agents.rl.agent import RLAgent
 
 __all__ = ["PLANNERS", "make_agent", "register_planner"]
 
@@ -28,6 +29,7 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "lsa_lsp": LSALSPAgent,
     "mrlsp": MRLSPAgent,
     "mrlsp_100k": MRLSP100kAgent,
+    "rl": RLAgent,
 }
 
 
