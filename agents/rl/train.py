@@ -470,7 +470,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             **args.notes,
         }
 
-    def save() -> None:
+    def save(extra: dict[str, Any] | None = None) -> None:
         model.save(model_path)
         ret = venv.ret_rms
         atomic_write_json(
@@ -484,7 +484,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             settings,
             num_actions,
             args.world,
-            metadata(model.num_timesteps),
+            {**metadata(model.num_timesteps), **(extra or {})},
         )
 
     callback = _monitor_callback(args, vec, save)
@@ -527,19 +527,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             "wall_minutes": (time.perf_counter() - eval_started) / 60,
         }
         atomic_write_json(out / "eval.json", {"summary": summary["eval"], "episodes": records})
-    save_policy(
-        out / "policy.pt",
-        model.policy,
-        view_config,
-        settings,
-        num_actions,
-        args.world,
-        {
-            **metadata(model.num_timesteps),
-            "wall_minutes": train_minutes,
-            "validation": summary.get("eval"),
-        },
-    )
+    save({"wall_minutes": train_minutes, "validation": summary.get("eval")})
     atomic_write_json(out / "args.json", summary)
     if args.export is not None:
         Path(args.export).parent.mkdir(parents=True, exist_ok=True)
