@@ -244,15 +244,14 @@ class RobotView:
         goal_xy = np.asarray(obs["goal"], np.float64) if goal_xy is None else goal_xy
         pose = np.asarray(obs["pose"], dtype=np.float64)
         me = pose[:2]
-        vector = self._vector(
-            pose, np.delete(robots_xy, index, axis=0), goal_xy, obs["action_mask"]
-        )
+        mates_xy = np.delete(robots_xy, index, axis=0)
+        vector = self._vector(pose, mates_xy, goal_xy, obs["action_mask"])
         if self.config.goal_progress:
             if field is None:
                 field = self.goal_field(known, goal_xy)
             vector = np.concatenate([vector, self._progress(field, me)])
         out = {
-            "map": self._map(known, me, np.delete(robots_xy, index, axis=0), goal_xy),
+            "map": self._map(known, me, mates_xy, goal_xy),
             "vector": vector,
         }
         if self.panorama_shape is not None:

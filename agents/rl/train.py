@@ -288,7 +288,8 @@ def summarize(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
 def _monitor_callback(args: TrainArgs, vec: Any, model_save: Any) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    firsts = [int(x) for x in vec._offsets[:-1]]  # one slot per copy counts the episode
+    # The first slot of each copy counts the copy's episode.
+    firsts = [int(x) for x in np.cumsum([0, *vec.copy_slots])[:-1]]
     step_m = None
 
     class TrainMonitor(BaseCallback):
