@@ -6,7 +6,9 @@ Run::
     python -m benchmarks.full --backend ray --address auto   # on a Ray cluster
 
 It runs every registered planner (``agents.registry.PLANNERS``) on ``office`` and
-``maze`` with 1, 2 and 3 robots on seeds 2000-2099 into one folder (default
+``maze`` with 1, 2 and 3 robots on seeds 2000-2099 (except ``mrlsp_100k``, MR-LSP with
+100,000 samples, which plays only the office with 3 robots, as in the paper; ``--only``
+sets other limits, ``--every-cell`` none) into one folder (default
 ``benchmarks/results/leaderboard``) with :func:`benchmarks.run.run_benchmark`, then
 records a video gallery: one episode per world x planner x team size on one fixed seed
 (``--video-seed``, default the first seed), as ``OUT/videos/WORLD_PLANNER_Nrobots_SEED.mp4``
@@ -46,6 +48,9 @@ from mrlsp_env.maps.__main__ import parse_seeds
 log = logging.getLogger("benchmarks.full")
 
 SUMMARY = bench.RESULTS_DIR / "LEADERBOARD.md"
+#: The cells a planner is limited to by default (``Settings.only``): the paper runs
+#: MR-LSP with 100,000 samples only in the office with 3 robots.
+PAPER_ONLY: tuple[tuple[str, str, int], ...] = (("mrlsp_100k", "office", 3),)
 VIDEOS = "videos"
 GALLERY = "GALLERY.md"
 
@@ -244,6 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--worlds", nargs="+", default=["office", "maze"])
     parser.add_argument("--robots", nargs="+", type=int, default=[1, 2, 3])
     parser.add_argument("--seeds", default=bench.TEST_SEEDS, help="test seeds (2000-2099)")
+    bench.add_only_argument(parser)
+    parser.add_argument(
+        "--every-cell",
+        action="store_true",
+        help="play every planner in every cell (default: mrlsp_100k only in office, 3 robots)",
+    )
     parser.add_argument("--workers", type=int, default=2, help="worker processes (0: here)")
     parser.add_argument("--backend", choices=BACKENDS, default="local")
     parser.add_argument("--address", default=None, help="Ray address with --backend ray")
@@ -266,11 +277,19 @@ def main(
     command = "python -m benchmarks.full" + "".join(
         f" {a}" for a in (sys.argv[1:] if argv is None else argv)
     )
+    if args.only:
+        only = bench.only_triples(parser, args.only)
+    elif args.every_cell:
+        only = ()
+    else:
+        known = bench.registered_planners() if planners is None else planners
+        only = tuple(cell for cell in PAPER_ONLY if cell[0] in known)
     settings = bench.Settings(
         worlds=tuple(args.worlds),
         planners=tuple(args.planners),
         robots=tuple(args.robots),
         seeds=args.seeds,
+        only=only,
         workers=args.workers,
         backend=args.backend,
         address=args.address,

@@ -89,6 +89,10 @@ class Settings:
     """Team sizes."""
     seeds: str = TEST_SEEDS
     """World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."""
+    only: tuple[tuple[str, str, int], ...] = ()
+    """Cells ``(PLANNER, WORLD, ROBOTS)`` that limit a planner: a planner named here plays
+    only its listed world x team size cells (of those run), e.g. ``--only mrlsp_100k
+    office 3``; repeat for more cells. Other planners play every cell."""
     workers: int = 2
     """Worker processes; 0 runs the episodes in this process (for debugging). With
     ``--backend ray`` and no ``--address``, the CPUs of the local Ray instance it starts
@@ -436,6 +440,7 @@ def episode_specs(settings: Settings, planners: Mapping[str, PlannerFactory]) ->
     if len(set(robots)) != len(robots):
         raise ValueError(f"robots {list(robots)} name one team size twice")
     seeds = parse_seeds(settings.seeds)
+    only = check_only(settings.only, planners)
     env = run_config(settings)["env"]
     factories = {name: _picklable(planners[name]) for name in names}
     return [
@@ -443,8 +448,26 @@ def episode_specs(settings: Settings, planners: Mapping[str, PlannerFactory]) ->
         for w in worlds
         for p in names
         for r in robots
+        if p not in only or (w, r) in only[p]
         for s in seeds
     ]
+
+
+def check_only(
+    only: Iterable[Sequence[Any]], planners: Mapping[str, PlannerFactory]
+) -> dict[str, set[tuple[str, int]]]:
+    """``Settings.only`` as planner -> allowed ``(world, robots)``; ``ValueError`` if malformed."""
+    cells: dict[str, set[tuple[str, int]]] = {}
+    for entry in only:
+        if len(entry) != 3:
+            raise ValueError(f"only: each entry is (PLANNER, WORLD, ROBOTS), got {entry!r}")
+        planner, world, robots = entry
+        check_names("planners", [planner], planners)
+        check_names("worlds", [world], WORLDS)
+        if isinstance(robots, bool) or not isinstance(robots, int) or not 1 <= robots <= 8:
+            raise ValueError(f"only: ROBOTS must be an integer from 1 to 8, got {robots!r}")
+        cells.setdefault(planner, set()).add((world, robots))
+    return cells
 
 
 def run_benchmark(
@@ -555,6 +578,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--robots", nargs="+", type=int, default=list(Settings.robots), help=h("robots")
     )
     parser.add_argument("--seeds", default=None, help=h("seeds"))
+    add_only_argument(parser)
     parser.add_argument("--workers", type=int, default=Settings.workers, help=h("workers"))
     parser.add_argument("--backend", choices=BACKENDS, default=Settings.backend, help=h("backend"))
     parser.add_argument("--address", default=None, help=h("address"))
@@ -569,6 +593,31 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-progress", action="store_true", help="hide the progress bar (shown on terminals)"
     )
     return parser
+
+
+def add_only_argument(parser: argparse.ArgumentParser, default: Any = None) -> None:
+    """``--only PLANNER WORLD ROBOTS`` (repeatable), read into a list of triples."""
+    parser.add_argument(
+        "--only",
+        nargs=3,
+        action="append",
+        default=default,
+        metavar=("PLANNER", "WORLD", "ROBOTS"),
+        help=_field_help("only"),
+    )
+
+
+def only_triples(
+    parser: argparse.ArgumentParser, only: Sequence[Sequence[str]] | None
+) -> tuple[tuple[str, str, int], ...]:
+    """The ``--only`` arguments with ROBOTS as integers (a usage error if not)."""
+    triples = []
+    for planner, world, robots in only or ():
+        try:
+            triples.append((planner, world, int(robots)))
+        except ValueError:
+            parser.error(f"--only ROBOTS must be an integer, got {robots!r}")
+    return tuple(triples)
 
 
 def parse_settings(argv: Sequence[str] | None = None) -> Settings:
@@ -592,6 +641,7 @@ def parse_settings(argv: Sequence[str] | None = None) -> Settings:
         planners=tuple(args.planners),
         robots=tuple(args.robots),
         seeds=seeds,
+        only=only_triples(parser, args.only),
         workers=args.workers,
         backend=args.backend,
         address=args.address,

@@ -11,6 +11,13 @@ def distance_field(
 ) -> npt.NDArray[np.float64]:
     """Exact 8-connected distances [cells] from the nearest source; inf where unreachable."""
 
+def distances_at(
+    traversable: npt.NDArray[np.uint8],
+    sources: npt.NDArray[np.int64],
+    targets: npt.NDArray[np.int64],
+) -> npt.NDArray[np.float64]:
+    """The distance field's values at ``targets`` (int64[k, 2]), searching only as far as needed."""
+
 def shortest_path(distances: npt.NDArray[np.float64], row: int, col: int) -> npt.NDArray[np.int64]:
     """Cells ``int64[k, 2]`` of a shortest path from a source to ``(row, col)``."""
 

@@ -25,7 +25,7 @@ import numpy as np
 from mrlsp_env import _core
 from mrlsp_env._checks import cell_array
 
-__all__ = ["connected_components", "distance_field", "inflate", "shortest_path"]
+__all__ = ["connected_components", "distance_field", "distances_at", "inflate", "shortest_path"]
 
 
 def _as_mask(name: str, array: np.ndarray) -> np.ndarray:
@@ -63,6 +63,36 @@ def distance_field(
     mask = _as_mask("traversable", traversable)
     cells = cell_array("sources", sources)
     return _core.distance_field(mask, cells)
+
+
+def distances_at(
+    traversable: np.ndarray,
+    sources: Iterable[Sequence[int]] | np.ndarray,
+    targets: Iterable[Sequence[int]] | np.ndarray,
+) -> np.ndarray:
+    """Return :func:`distance_field`'s values at ``targets`` only, usually much sooner.
+
+    The search stops as soon as every target's distance is final, so targets near the
+    sources cost a small part of a whole field; the values are bit for bit those of
+    the whole field. An unreachable target makes it search all it can reach.
+
+    Args:
+        traversable: ``bool[rows, cols]``, True where a path may pass.
+        sources: One or many ``(row, col)`` cells, as for :func:`distance_field`.
+        targets: Zero or more ``(row, col)`` cells (repeats allowed).
+
+    Returns:
+        ``float64[k]``, one distance per target, ``inf`` where no path exists.
+
+    Raises:
+        TypeError: ``traversable`` is not boolean or the cells are not integers.
+        ValueError: wrong shapes, or no sources.
+        IndexError: a source or target lies outside the grid.
+    """
+    mask = _as_mask("traversable", traversable)
+    cells = cell_array("sources", sources)
+    wanted = cell_array("targets", targets)
+    return _core.distances_at(mask, cells, wanted)
 
 
 def shortest_path(distances: np.ndarray, target: Sequence[int]) -> np.ndarray:

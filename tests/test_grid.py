@@ -218,3 +218,32 @@ def test_empty_grids_do_not_crash():
     labels, count = grid.connected_components(np.zeros((0, 5), bool))
     assert labels.shape == (0, 5) and count == 0
     assert grid.inflate(np.zeros((0, 3), bool), 2).shape == (0, 3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(grids_with_sources(), st.integers(0, 2**32 - 1), st.integers(0, 8))
+def test_distances_at_equal_the_whole_field_bit_for_bit(case, seed, k):
+    free, sources = case
+    rng = np.random.default_rng(seed)
+    rows, cols = free.shape
+    # Random cells: walls, sources, walled-in and repeated cells included.
+    targets = [(int(rng.integers(rows)), int(rng.integers(cols))) for _ in range(k)]
+    targets += sources[:1] * int(rng.integers(2))
+    got = grid.distances_at(free, sources, targets)
+    field = grid.distance_field(free, sources)
+    assert got.dtype == np.float64 and got.shape == (len(targets),)
+    expected = np.array([field[t] for t in targets], dtype=np.float64)
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_distances_at_stop_early_and_check_their_input():
+    free = np.ones((300, 300), dtype=bool)
+    near = grid.distances_at(free, [(0, 0)], [(1, 1), (0, 3)])
+    np.testing.assert_array_equal(near, [SQRT2, 3.0])
+    assert grid.distances_at(free, [(0, 0)], []).shape == (0,)
+    with pytest.raises(IndexError, match="targets"):
+        grid.distances_at(free, [(0, 0)], [(300, 0)])
+    with pytest.raises(TypeError, match="targets must hold integer"):
+        grid.distances_at(free, [(0, 0)], [(1.5, 0.0)])
+    with pytest.raises(TypeError, match="traversable must be a boolean array"):
+        grid.distances_at(free.astype(np.uint8), [(0, 0)], [(1, 1)])

@@ -139,6 +139,29 @@ def test_goal_progress_by_hand():
     assert expected[1] == pytest.approx(expected[3])  # symmetric about the robot's row
 
 
+def test_goal_progress_of_a_team_equals_the_whole_field():
+    """One early-stopping search for the whole team reads the same distances as a
+    textbook Dijkstra over the whole map, along a random 3-robot office episode."""
+    env = small_env("office", num_robots=3)
+    view = RobotView.from_env(env, NO_PANO)
+    raw, _ = env.reset(seed=1004)
+    rng = np.random.default_rng(1)
+    for _ in range(6):
+        got = view.process(raw)
+        first = raw["robot_0"]
+        goal_cell = view._cell(np.asarray(first["goal"], np.float64))
+        field = dijkstra(first["map"] != 1, [goal_cell])
+        rows, cols = field.shape
+        for agent, obs in raw.items():
+            me = np.asarray(obs["pose"], np.float64)[:2]
+            cells = view._progress_cells(me)
+            lookup = {c: field[c] for c in cells if 0 <= c[0] < rows and 0 <= c[1] < cols}
+            expected = view._progress(lookup, me)
+            np.testing.assert_allclose(got[agent]["vector"][-len(expected) :], expected, atol=1e-6)
+        actions = {a: int(rng.choice(np.flatnonzero(raw[a]["action_mask"]))) for a in raw}
+        raw, *_ = env.step(actions)
+
+
 def test_teammates_at_the_same_cell_are_still_teammates():
     env = small_env("office", num_robots=3)
     view = RobotView.from_env(env, NO_PANO)

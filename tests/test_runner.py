@@ -520,3 +520,40 @@ def test_full_leaderboard_with_gallery_and_summary(tmp_path):
     info = json.loads((tmp_path / "run_info.json").read_text())
     assert info["full"]["videos"] == 0
     assert (tmp_path / "LEADERBOARD.md").read_bytes() == board
+
+
+def test_only_limits_a_planner_to_its_cells(tmp_path):
+    s = settings(tmp_path, only=(("greedy", "office", 2), ("greedy", "maze", 1)))
+    cells = {(spec.planner, spec.world, spec.robots) for spec in bench.episode_specs(s, PLANNERS)}
+    expected = {("greedy", "office", 2), ("greedy", "maze", 1)}
+    expected |= {("stay", w, n) for w in ("office", "maze") for n in (1, 2)}
+    assert cells == expected
+    for only, message in [
+        ((("astar", "office", 2),), r"unknown planners \['astar'\]"),
+        ((("greedy", "cave", 2),), r"unknown worlds \['cave'\]"),
+        ((("greedy", "office", 0),), "ROBOTS must be an integer from 1 to 8"),
+        ((("greedy", "office"),), r"each entry is \(PLANNER, WORLD, ROBOTS\)"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            bench.episode_specs(settings(tmp_path, only=only), PLANNERS)
+    parsed = bench.parse_settings(["--only", "mrlsp", "office", "3", "--only", "rl", "maze", "1"])
+    assert parsed.only == (("mrlsp", "office", 3), ("rl", "maze", 1))
+    with pytest.raises(SystemExit):
+        bench.parse_settings(["--only", "mrlsp", "office", "three"])
+
+
+def test_full_run_plays_mrlsp_100k_only_where_the_paper_does(monkeypatch):
+    from benchmarks import full
+
+    seen = {}
+    monkeypatch.setattr(full, "run_full", lambda settings, *a, **k: seen.update(s=settings))
+    assert full.main(["--no-videos"]) == 0
+    assert seen["s"].only == (("mrlsp_100k", "office", 3),)
+    specs = bench.episode_specs(seen["s"], bench.registered_planners())
+    assert {(s.world, s.robots) for s in specs if s.planner == "mrlsp_100k"} == {("office", 3)}
+    assert len({(s.world, s.robots) for s in specs if s.planner == "mrlsp"}) == 6
+    assert full.main(["--every-cell"]) == 0 and seen["s"].only == ()
+    assert full.main(["--only", "rl", "maze", "2"]) == 0
+    assert seen["s"].only == (("rl", "maze", 2),)
+    # Planner sets without mrlsp_100k (tests, plug-ins) get no limit.
+    assert full.main([], planners=PLANNERS) == 0 and seen["s"].only == ()

@@ -46,7 +46,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -219,15 +219,42 @@ class RobotView:
         known = first["map"]
         robots_xy = np.asarray(first["robots"], dtype=np.float64)
         goal_xy = np.asarray(first["goal"], dtype=np.float64)
-        field = self.goal_field(known, goal_xy) if self.config.goal_progress else None
+        poses = [np.asarray(obs["pose"], dtype=np.float64)[:2] for obs in observations.values()]
+        field = self.goal_distances(known, goal_xy, poses) if self.config.goal_progress else None
         return {
             agent: self.process_one(obs, robot_index(agent), known, robots_xy, goal_xy, field)
             for agent, obs in observations.items()
         }
 
-    def goal_field(self, known: np.ndarray, goal_xy: np.ndarray) -> np.ndarray:
-        """Optimistic distance to the goal [cells] of every cell of the team map."""
-        return grid.distance_field(known != _OCCUPIED, [self._cell(goal_xy)])
+    def goal_distances(
+        self, known: np.ndarray, goal_xy: np.ndarray, positions: Sequence[np.ndarray]
+    ) -> dict[tuple[int, int], float]:
+        """Optimistic goal distance [cells] of the cells that moves from ``positions`` reach.
+
+        The cells are those :meth:`_progress` reads (each position's cell and its moves'
+        cells inside the map), from one search that stops once they are final
+        (:func:`mrlsp_env.grid.distances_at`): the same values as the whole field's.
+        """
+        rows, cols = known.shape
+        cells = sorted(
+            {
+                cell
+                for xy in positions
+                for cell in self._progress_cells(xy)
+                if self._inside(cell, rows, cols)
+            }
+        )
+        values = grid.distances_at(known != _OCCUPIED, [self._cell(goal_xy)], cells)
+        return dict(zip(cells, values.tolist(), strict=True))
+
+    def _progress_cells(self, me: np.ndarray) -> list[tuple[int, int]]:
+        """The cell of position ``me`` [m] and the cell each move lands in."""
+        here_rc = np.array([me[1], me[0]]) / self.resolution_m
+        moves = [
+            (int(math.floor(here_rc[0] + dr)), int(math.floor(here_rc[1] + dc)))
+            for dr, dc in self._moves
+        ]
+        return [self._cell(me), *moves]
 
     def process_one(
         self,
@@ -236,7 +263,7 @@ class RobotView:
         known: np.ndarray | None = None,
         robots_xy: np.ndarray | None = None,
         goal_xy: np.ndarray | None = None,
-        field: np.ndarray | None = None,
+        field: Mapping[tuple[int, int], float] | None = None,
     ) -> dict[str, np.ndarray]:
         """The learning observation of robot ``index`` from its raw observation."""
         known = obs["map"] if known is None else known
@@ -248,7 +275,7 @@ class RobotView:
         vector = self._vector(pose, mates_xy, goal_xy, obs["action_mask"])
         if self.config.goal_progress:
             if field is None:
-                field = self.goal_field(known, goal_xy)
+                field = self.goal_distances(known, goal_xy, [me])
             vector = np.concatenate([vector, self._progress(field, me)])
         out = {
             "map": self._map(known, me, mates_xy, goal_xy),
@@ -318,15 +345,17 @@ class RobotView:
             np.float32
         )
 
-    def _progress(self, field: np.ndarray, me: np.ndarray) -> np.ndarray:
-        """Each move's change of the optimistic goal distance [steps]; 0 for "stay"."""
-        rows, cols = field.shape
-        here_rc = np.array([me[1], me[0]]) / self.resolution_m
-        here = field[self._cell(me)] if self._inside(self._cell(me), rows, cols) else np.inf
+    def _progress(self, field: Mapping[tuple[int, int], float], me: np.ndarray) -> np.ndarray:
+        """Each move's change of the optimistic goal distance [steps]; 0 for "stay".
+
+        ``field`` maps cells to their distance (from :meth:`goal_distances`); cells
+        outside the map are absent and count as unreachable.
+        """
+        here_cell, *move_cells = self._progress_cells(me)
+        here = field.get(here_cell, np.inf)
         out = np.full(self.num_actions, 0.0)
-        for a, (dr, dc) in enumerate(self._moves):
-            r, c = int(math.floor(here_rc[0] + dr)), int(math.floor(here_rc[1] + dc))
-            there = field[r, c] if self._inside((r, c), rows, cols) else np.inf
+        for a, cell in enumerate(move_cells):
+            there = field.get(cell, np.inf)
             if np.isfinite(there) and np.isfinite(here):
                 out[a] = np.clip((there - here) / self.step_cells, -1.5, 1.5)
             else:

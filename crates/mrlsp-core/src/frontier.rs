@@ -200,7 +200,8 @@ struct Job<'a> {
 impl Job<'_> {
     fn run(&self, shape: Shape, worker: &mut Worker) -> Result<Vec<f64>, CoreError> {
         worker.field.resize(shape.len(), 0.0);
-        worker.workspace.distance_field_into(self.mask, shape, &[self.source], &mut worker.field)?;
+        let targets = self.targets(shape);
+        worker.workspace.distances_until_into(self.mask, shape, &[self.source], &targets, &mut worker.field)?;
         let field = &worker.field;
         let at = |(row, col): (usize, usize)| field[shape.index(row, col)];
         Ok(match self.readout {
@@ -208,6 +209,33 @@ impl Job<'_> {
             Readout::After(cells, skip) => cells[skip + 1..].iter().map(|&cell| at(cell)).collect(),
             Readout::From(cells) => cells.iter().map(|&cell| self.distance_from(shape, field, cell)).collect(),
         })
+    }
+
+    /// The cells of the field that the readout reads: the search may stop once they are final.
+    fn targets(&self, shape: Shape) -> Vec<(usize, usize)> {
+        match self.readout {
+            Readout::At(cells) => cells.to_vec(),
+            Readout::After(cells, skip) => cells[skip + 1..].to_vec(),
+            Readout::From(cells) => {
+                let traversable = |(row, col): (usize, usize)| self.mask[shape.index(row, col)] != 0;
+                if !traversable(self.source) {
+                    return Vec::new();
+                }
+                let mut out = Vec::new();
+                for &cell in cells.iter().filter(|&&cell| cell != self.source) {
+                    if traversable(cell) {
+                        out.push(cell);
+                        continue;
+                    }
+                    for (row, col) in neighbours(shape, cell) {
+                        if traversable((row, col)) {
+                            out.push((row, col));
+                        }
+                    }
+                }
+                out
+            }
+        }
     }
 
     /// Distance from `cell` to the source, given the field from the source.
@@ -224,20 +252,22 @@ impl Job<'_> {
             return field[shape.index(cell.0, cell.1)];
         }
         let mut best = f64::INFINITY;
-        for d_row in -1isize..=1 {
-            for d_col in -1isize..=1 {
-                let (Some(row), Some(col)) = (cell.0.checked_add_signed(d_row), cell.1.checked_add_signed(d_col)) else {
-                    continue;
-                };
-                if (d_row, d_col) == (0, 0) || row >= shape.rows || col >= shape.cols || !traversable((row, col)) {
-                    continue;
-                }
-                let step = if d_row != 0 && d_col != 0 { DIAGONAL_COST } else { 1.0 };
+        for (row, col) in neighbours(shape, cell) {
+            if traversable((row, col)) {
+                let step = if row != cell.0 && col != cell.1 { DIAGONAL_COST } else { 1.0 };
                 best = best.min(step + field[shape.index(row, col)]);
             }
         }
         best
     }
+}
+
+/// The 8-neighbours of `cell` inside the grid, in raster order.
+fn neighbours(shape: Shape, cell: (usize, usize)) -> impl Iterator<Item = (usize, usize)> {
+    (-1isize..=1).flat_map(move |d_row| (-1isize..=1).map(move |d_col| (d_row, d_col))).filter_map(move |(d_row, d_col)| {
+        let (row, col) = (cell.0.checked_add_signed(d_row)?, cell.1.checked_add_signed(d_col)?);
+        ((d_row, d_col) != (0, 0) && row < shape.rows && col < shape.cols).then_some((row, col))
+    })
 }
 
 /// Run `jobs`, split over the two workers when the grid is large enough; the results

@@ -106,7 +106,14 @@ impl Fifo {
 pub struct DistanceWorkspace {
     open: Vec<bool>,
     queues: [Fifo; 3],
+    /// Per cell, the number of the last pocket search that visited it (0: none).
+    seen: Vec<u32>,
+    pockets: u32,
+    pocket_queue: Vec<usize>,
 }
+
+/// A target's component is searched for a way in only up to this many cells.
+const POCKET_LIMIT: usize = 4096;
 
 impl DistanceWorkspace {
     /// An empty workspace; it grows to the largest grid it is used on.
@@ -126,6 +133,121 @@ impl DistanceWorkspace {
         traversable: &[u8],
         shape: Shape,
         sources: &[(usize, usize)],
+        out: &mut [f64],
+    ) -> Result<(), CoreError> {
+        self.search(traversable, shape, sources, None, out)
+    }
+
+    /// The distances at `targets` only, written into `out`: the same search as
+    /// [`distance_field_into`](Self::distance_field_into), stopped as soon as every
+    /// target's distance is final.
+    ///
+    /// `out[t]` is exact (bit for bit the full field's value) at every target `t`; other
+    /// cells hold the full field's value, a larger tentative distance, or infinity.
+    /// Cells settle in order of distance, so the search stops once the nearest
+    /// unsettled distance reaches the largest target distance. Targets that are walls
+    /// (neither traversable nor a source) are infinite without a search; a traversable
+    /// target that no path reaches makes it search everything it can reach.
+    pub fn distances_until_into(
+        &mut self,
+        traversable: &[u8],
+        shape: Shape,
+        sources: &[(usize, usize)],
+        targets: &[(usize, usize)],
+        out: &mut [f64],
+    ) -> Result<(), CoreError> {
+        for &(row, col) in targets {
+            shape.check_cell("targets", row, col)?;
+        }
+        shape.check_len("traversable", traversable.len())?;
+        for &(row, col) in sources {
+            shape.check_cell("sources", row, col)?;
+        }
+        // Cells where a path from a source may start: the sources and their neighbours.
+        let mut entries: Vec<usize> = Vec::new();
+        for &(row, col) in sources {
+            entries.push(shape.index(row, col));
+            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
+                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
+                    entries.push(shape.index(r, c));
+                }
+            }
+        }
+        entries.sort_unstable();
+        entries.dedup();
+        // Two kinds of target are never reached, and waiting for them would search all
+        // that the sources reach: walls (neither traversable nor a source), and cells of
+        // a small pocket of traversable cells that no path from a source enters (unseen
+        // space walled in by seen space, say). Their infinity is final without a search.
+        let mut flat = Vec::with_capacity(targets.len());
+        let mut verdicts: Vec<(u32, bool)> = Vec::new();
+        if self.seen.len() != shape.len() || self.pockets as usize + targets.len() >= u32::MAX as usize {
+            self.seen.clear();
+            self.seen.resize(shape.len(), 0);
+            self.pockets = 0;
+        }
+        let first = self.pockets;
+        for &(row, col) in targets {
+            let index = shape.index(row, col);
+            if sources.contains(&(row, col)) {
+                flat.push(index);
+                continue;
+            }
+            if traversable[index] == 0 {
+                continue;
+            }
+            let seen = self.seen[index];
+            let closed = match verdicts.iter().find(|v| v.0 == seen && seen > first) {
+                Some(&(_, closed)) => closed,
+                None => {
+                    let closed = self.closed_pocket(traversable, shape, index, &entries);
+                    verdicts.push((self.pockets, closed));
+                    closed
+                }
+            };
+            if !closed {
+                flat.push(index);
+            }
+        }
+        self.search(traversable, shape, sources, Some(&flat), out)
+    }
+
+    /// Whether the 8-connected component of traversable cells around `start` has at
+    /// most [`POCKET_LIMIT`] cells and none of them is an `entries` cell (sorted).
+    fn closed_pocket(&mut self, traversable: &[u8], shape: Shape, start: usize, entries: &[usize]) -> bool {
+        self.pockets += 1;
+        let stamp = self.pockets;
+        let queue = &mut self.pocket_queue;
+        queue.clear();
+        queue.push(start);
+        self.seen[start] = stamp;
+        let mut head = 0;
+        while let Some(&index) = queue.get(head) {
+            head += 1;
+            if entries.binary_search(&index).is_ok() || queue.len() > POCKET_LIMIT {
+                return false;
+            }
+            let (row, col) = (index / shape.cols, index % shape.cols);
+            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
+                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
+                    let next = shape.index(r, c);
+                    if traversable[next] != 0 && self.seen[next] != stamp {
+                        self.seen[next] = stamp;
+                        queue.push(next);
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The search behind both entry points; `targets` (flat indices) stops it early.
+    fn search(
+        &mut self,
+        traversable: &[u8],
+        shape: Shape,
+        sources: &[(usize, usize)],
+        targets: Option<&[usize]>,
         out: &mut [f64],
     ) -> Result<(), CoreError> {
         shape.check_len("traversable", traversable.len())?;
@@ -166,6 +288,7 @@ impl DistanceWorkspace {
             out[index] = 0.0;
             queues[0].entries.push((0.0, ((row + 1) * width + col + 1) as u32, index as u32));
         }
+        let mut next_check = 0.0;
         loop {
             let (d0, d1, d2) = (queues[0].peek(), queues[1].peek(), queues[2].peek());
             let which = if d0 <= d1 && d0 <= d2 {
@@ -177,6 +300,18 @@ impl DistanceWorkspace {
             };
             let queue = &mut queues[which];
             let Some(&(d, framed, index)) = queue.entries.get(queue.head) else { break };
+            // `d` is the smallest distance left in the queues, and a relaxation adds at
+            // least 1, so a target at or below it can no longer improve.
+            if let Some(targets) = targets {
+                if d >= next_check {
+                    let largest = targets.iter().map(|&t| out[t]).fold(0.0, f64::max);
+                    if largest <= d {
+                        break;
+                    }
+                    // An unreached target (infinite) is checked again one cell further on.
+                    next_check = if largest.is_finite() { largest } else { d + 1.0 };
+                }
+            }
             queue.head += 1;
             let (framed, index) = (framed as usize, index as usize);
             if d > out[index] {
@@ -431,6 +566,67 @@ mod tests {
             let fresh = distance_field(&cells, shape, &[(0, 0), (rows - 1, cols - 1)]).unwrap();
             assert_eq!(out, fresh);
         }
+    }
+
+    #[test]
+    fn stopping_at_targets_keeps_their_exact_distances() {
+        // Random walls (a quarter of the cells), random sources and targets, some of them
+        // walls or walled in: every target equals the full field bit for bit, and the
+        // search really stops early (fewer final cells) when the targets are near.
+        let mut ws = DistanceWorkspace::new();
+        let mut state = 99u64;
+        let mut next = |bound: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) % bound
+        };
+        let mut stopped_early = 0;
+        for trial in 0..200 {
+            let shape = Shape::new(5 + next(40) as usize, 5 + next(40) as usize);
+            let cells: Vec<u8> = (0..shape.len()).map(|_| u8::from(next(4) != 0)).collect();
+            let mut cell = || (next(shape.rows as u64) as usize, next(shape.cols as u64) as usize);
+            let sources: Vec<_> = (0..1 + trial % 3).map(|_| cell()).collect();
+            let targets: Vec<_> = (0..trial % 6).map(|_| cell()).collect();
+            let full = distance_field(&cells, shape, &sources).unwrap();
+            let mut out = vec![-7.0; shape.len()];
+            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out).unwrap();
+            for &(row, col) in &targets {
+                let k = shape.index(row, col);
+                assert_eq!(out[k].to_bits(), full[k].to_bits(), "trial {trial} target {:?}", (row, col));
+            }
+            // Elsewhere: the full value, or a larger tentative one, or infinity.
+            assert!(out.iter().zip(&full).all(|(o, f)| o >= f));
+            stopped_early += usize::from(out != full);
+        }
+        assert!(stopped_early > 50, "the search stopped early in only {stopped_early} of 200 trials");
+        // Bad targets are errors.
+        let shape = Shape::new(2, 2);
+        let mut out = vec![0.0; 4];
+        assert!(ws.distances_until_into(&[1; 4], shape, &[(0, 0)], &[(2, 0)], &mut out).is_err());
+    }
+
+    #[test]
+    fn a_walled_in_target_does_not_make_the_search_exhaustive() {
+        // 200 x 200 open cells; a 3 x 3 pocket walled in at the far corner; the source
+        // and a near target at the other corner.
+        let shape = Shape::new(200, 200);
+        let mut cells = vec![1u8; shape.len()];
+        for row in 190..195 {
+            for col in 190..195 {
+                let ring = row == 190 || row == 194 || col == 190 || col == 194;
+                cells[shape.index(row, col)] = u8::from(!ring);
+            }
+        }
+        let mut ws = DistanceWorkspace::new();
+        let mut out = vec![0.0; shape.len()];
+        let targets = [(3, 4), (192, 192), (194, 194)];
+        ws.distances_until_into(&cells, shape, &[(0, 0)], &targets, &mut out).unwrap();
+        assert!((out[shape.index(3, 4)] - (3.0 * DIAGONAL_COST + 1.0)).abs() < EPS);
+        assert!(out[shape.index(192, 192)].is_infinite() && out[shape.index(194, 194)].is_infinite());
+        // The far half of the grid was never searched.
+        assert!(out[shape.index(100, 100)].is_infinite());
+        // A pocket with a way in (the source inside it) is searched as usual.
+        ws.distances_until_into(&cells, shape, &[(191, 191)], &[(193, 193)], &mut out).unwrap();
+        assert!((out[shape.index(193, 193)] - 2.0 * DIAGONAL_COST).abs() < EPS);
     }
 
     #[test]

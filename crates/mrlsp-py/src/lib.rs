@@ -28,6 +28,8 @@ thread_local! {
     static WORKSPACE: RefCell<DistanceWorkspace> = RefCell::new(DistanceWorkspace::new());
     /// Scratch memory of the subgoal distances (two search threads), kept per thread.
     static SUBGOAL_WORKSPACE: RefCell<SubgoalWorkspace> = RefCell::new(SubgoalWorkspace::new());
+    /// The field behind `distances_at`, kept per thread between calls.
+    static FIELD: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
 fn core_err(err: CoreError) -> PyErr {
@@ -111,6 +113,29 @@ fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) ->
     let (out, dist) = fresh_array::<f64>(py, &mask.shape, "float64")?;
     run(py, || WORKSPACE.with(|ws| ws.borrow_mut().distance_field_into(&mask.data, shape, &cells, dist)))?;
     Ok(out)
+}
+
+/// distances_at(traversable, sources, targets) -> float64[k]
+///
+/// The distance field's values at `targets` (int64[k, 2]), from a search that stops
+/// once they are final.
+#[pyfunction]
+fn distances_at<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny, targets: &PyAny) -> PyResult<&'py PyAny> {
+    let mask = read_array::<u8>(py, "traversable", traversable, "uint8", 2)?;
+    let cells = read_cells(py, "sources", sources)?;
+    let wanted = read_cells(py, "targets", targets)?;
+    let shape = grid_shape(&mask.shape);
+    let values = run(py, || {
+        WORKSPACE.with(|ws| {
+            FIELD.with(|field| {
+                let mut field = field.borrow_mut();
+                field.resize(shape.len(), 0.0);
+                ws.borrow_mut().distances_until_into(&mask.data, shape, &cells, &wanted, &mut field)?;
+                Ok(wanted.iter().map(|&(row, col)| field[shape.index(row, col)]).collect::<Vec<f64>>())
+            })
+        })
+    })?;
+    new_array(py, &values, &[values.len()], "float64")
 }
 
 /// shortest_path(distances, row, col) -> int64[k, 2]
@@ -746,6 +771,7 @@ fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("__build__", if cfg!(debug_assertions) { "debug" } else { "release" })?;
     m.add_function(wrap_pyfunction!(distance_field, m)?)?;
+    m.add_function(wrap_pyfunction!(distances_at, m)?)?;
     m.add_function(wrap_pyfunction!(shortest_path, m)?)?;
     m.add_function(wrap_pyfunction!(inflate, m)?)?;
     m.add_function(wrap_pyfunction!(connected_components, m)?)?;
