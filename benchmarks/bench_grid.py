@@ -1,4 +1,4 @@
-"""Time the Rust distance field against scipy, and world generation, side by side.
+"""Time the Rust distance field against scipy, stopped searches, and world generation.
 
 Run::
 
@@ -25,6 +25,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy
@@ -108,6 +109,89 @@ def bench_distance_field(repeats: int) -> dict[str, object]:
     }
 
 
+def explored_maps(steps: Sequence[int], seeds: Sequence[int]) -> list[dict[str, Any]]:
+    """Team maps of 2-robot optimistic office episodes after ``steps`` moves (training seeds)."""
+    from agents import make_agent
+    from agents.navigation import team_view
+    from agents.protocol import TaskInfo
+    from mrlsp_env import office_v0, subgoals
+
+    maps = []
+    for seed in seeds:
+        env = office_v0.parallel_env(num_robots=2)
+        observations, _ = env.reset(seed=seed)
+        task = TaskInfo.from_env(env)
+        planner = make_agent("optimistic")
+        planner.reset(task, seed=seed)
+        for step in range(1, max(steps) + 1):
+            if not env.agents:
+                break
+            observations, *_ = env.step(planner.act(observations))
+            if step in steps and env.agents:
+                view = team_view(observations, task)
+                frontiers = subgoals.FrontierTracker().update(view.known)
+                maps.append({"seed": seed, "step": step, "view": view, "frontiers": frontiers})
+    return maps
+
+
+def bench_stopped_search(repeats: int) -> dict[str, object]:
+    """Whole distance fields vs searches stopped once their targets are final.
+
+    The planners' three kinds of search (DESIGN.md section 5) on team maps of partly
+    explored office episodes: the goal through unknown space to the frontier points,
+    each robot through known space to them, and the goal through optimistic space to
+    the robots. Both sides run on one thread and must give identical distances.
+    """
+    from mrlsp_env import subgoals
+
+    maps = explored_maps((20, 80, 160), range(1000, 1004))
+    times: dict[str, dict[str, list[float]]] = {}
+    for case in maps:
+        view, frontiers = case["view"], case["frontiers"]
+        if not frontiers:
+            continue
+        known = view.known
+        points = np.array([f.point for f in frontiers], dtype=np.int64)
+        known_space = known == 0
+        for f in frontiers:
+            known_space[f.cells[:, 0], f.cells[:, 1]] = True
+        jobs = {
+            "goal -> frontiers (unknown)": (known == -1, [view.goal_cell], points),
+            "robots -> frontiers (known)": (known_space, view.cells[:1], points),
+            "goal -> robots (optimistic)": (known != 1, [view.goal_cell], view.cells),
+        }
+        for name, (mask, sources, targets) in jobs.items():
+            whole = grid.distance_field(mask, sources)[tuple(np.asarray(targets).T)]
+            stopped = grid.distances_at(mask, sources, targets)
+            assert np.array_equal(whole, stopped), name
+            pair = _interleaved(
+                {
+                    "whole": lambda m=mask, s=sources: grid.distance_field(m, s),
+                    "stopped": lambda m=mask, s=sources, t=targets: grid.distances_at(m, s, t),
+                },
+                repeats,
+            )
+            for side, samples in pair.items():
+                times.setdefault(name, {}).setdefault(side, []).extend(samples)
+        all_jobs = _times(
+            lambda v=view, f=frontiers: subgoals.subgoal_distances(
+                v.known, v.cells, f, v.goal_cell
+            ),
+            repeats,
+        )
+        times.setdefault("subgoal_distances (all, 2 threads)", {}).setdefault("stopped", []).extend(
+            all_jobs
+        )
+    return {
+        "maps": [f"seed {c['seed']} step {c['step']}" for c in maps],
+        "grid_shape": list(maps[0]["view"].known.shape),
+        "timings": {
+            name: {side: _stats(samples) for side, samples in sides.items()}
+            for name, sides in times.items()
+        },
+    }
+
+
 def bench_generation(seeds: Sequence[int]) -> dict[str, object]:
     """Seconds per world for each generator at full size."""
     out: dict[str, object] = {}
@@ -170,6 +254,27 @@ def _markdown(result: dict) -> str:
     lines += [
         "",
         f"Largest difference between Rust and scipy: {df['max_abs_difference_cells']:.2e} cells.",
+    ]
+    stopped = result.get("stopped_search")
+    if stopped:
+        lines += [
+            "",
+            "## Whole fields vs searches stopped at their targets (office, 2 robots)",
+            "",
+            f"Team maps of optimistic episodes ({', '.join(stopped['maps'])}), grid"
+            f" {stopped['grid_shape'][0]} x {stopped['grid_shape'][1]}; both give identical"
+            " distances at the targets (checked). Medians over maps and repeats.",
+            "",
+            "| search | whole field [ms] | stopped [ms] | speed-up |",
+            "|---|---:|---:|---:|",
+        ]
+        for name, sides in stopped["timings"].items():
+            whole = sides.get("whole")
+            fast = sides["stopped"]["median_ms"]
+            cell = f"{whole['median_ms']:.2f}" if whole else "—"
+            ratio = f"{whole['median_ms'] / fast:.1f}x" if whole else "—"
+            lines.append(f"| {name} | {cell} | {fast:.2f} | {ratio} |")
+    lines += [
         "",
         "## World generation at full size (seconds per world)",
         "",
@@ -199,6 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f" Python {platform.python_version()}, numpy {np.__version__},"
         f" scipy {scipy.__version__}, mrlsp-env {__version__}",
         "distance_field": bench_distance_field(args.repeats),
+        "stopped_search": bench_stopped_search(args.repeats),
         "generation": bench_generation(list(SEEDS)),
     }
     atomic_write_json(args.out / "grid.json", result)

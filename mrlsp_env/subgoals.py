@@ -228,7 +228,7 @@ def subgoal_distances(
       occupied (unknown space assumed free).
 
     The work (``n + 2`` distance fields, plus ``m - 1`` for ``frontier_to_frontier``)
-    runs in Rust without the GIL, on two threads for large maps.
+    runs in Rust without the GIL; each search stops once the distances it gives are final.
 
     Args:
         known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.

@@ -15,8 +15,6 @@ pub const FREE: i8 = 0;
 /// Cell value of the known map: observed occupied.
 pub const OCCUPIED: i8 = 1;
 
-/// Grids below this many cells are searched on one thread: spawning costs more.
-const THREADED_MIN_CELLS: usize = 16_384;
 
 /// One frontier: a connected set of frontier cells.
 #[derive(Debug, Clone, PartialEq)]
@@ -155,17 +153,17 @@ pub struct SubgoalDistances {
     pub robot_to_goal: Vec<f64>,
 }
 
-/// The scratch memory of one search thread.
+/// The scratch memory of the searches.
 #[derive(Debug, Default)]
 struct Worker {
     workspace: DistanceWorkspace,
     field: Vec<f64>,
 }
 
-/// Reusable memory for [`subgoal_distances`]: one distance workspace per thread.
+/// Reusable memory for [`subgoal_distances`].
 #[derive(Debug, Default)]
 pub struct SubgoalWorkspace {
-    workers: [Worker; 2],
+    worker: Worker,
 }
 
 impl SubgoalWorkspace {
@@ -191,8 +189,6 @@ enum Readout<'a> {
 #[derive(Debug, Clone, Copy)]
 struct Job<'a> {
     mask: &'a [u8],
-    /// Traversable cells of `mask`: an estimate of the work.
-    cost: usize,
     source: (usize, usize),
     readout: Readout<'a>,
 }
@@ -270,45 +266,10 @@ fn neighbours(shape: Shape, cell: (usize, usize)) -> impl Iterator<Item = (usize
     })
 }
 
-/// Run `jobs`, split over the two workers when the grid is large enough; the results
-/// do not depend on the split, as each job is one independent, exact field.
+/// Run `jobs` one after the other on one thread. (Two threads were no faster once
+/// each search stops at its targets, and the leaderboard runs a process per core.)
 fn run_jobs(jobs: &[Job<'_>], shape: Shape, workspace: &mut SubgoalWorkspace) -> Result<Vec<Vec<f64>>, CoreError> {
-    let [first, second] = &mut workspace.workers;
-    if jobs.len() < 2 || shape.len() < THREADED_MIN_CELLS {
-        return jobs.iter().map(|job| job.run(shape, first)).collect();
-    }
-    // Longest job first to the less loaded worker, a job's cost taken as the number of
-    // traversable cells it may visit: the full-map goal fields end up on different threads.
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by_key(|&k| std::cmp::Reverse(jobs[k].cost));
-    let (mut mine, mut theirs) = (Vec::new(), Vec::new());
-    let (mut load_mine, mut load_theirs) = (0usize, 0usize);
-    for k in order {
-        if load_mine <= load_theirs {
-            load_mine += jobs[k].cost;
-            mine.push(k);
-        } else {
-            load_theirs += jobs[k].cost;
-            theirs.push(k);
-        }
-    }
-    let half = |worker: &mut Worker, ks: &[usize]| -> Result<Vec<(usize, Vec<f64>)>, CoreError> {
-        ks.iter().map(|&k| Ok((k, jobs[k].run(shape, worker)?))).collect()
-    };
-    let (done_mine, done_theirs) = std::thread::scope(|scope| {
-        let done_theirs = scope.spawn(|| half(second, &theirs));
-        let done_mine = half(first, &mine);
-        (done_mine, done_theirs.join())
-    });
-    let done_theirs = match done_theirs {
-        Ok(done) => done?,
-        Err(panic) => std::panic::resume_unwind(panic),
-    };
-    let mut out = vec![Vec::new(); jobs.len()];
-    for (k, result) in done_mine?.into_iter().chain(done_theirs) {
-        out[k] = result;
-    }
-    Ok(out)
+    jobs.iter().map(|job| job.run(shape, &mut workspace.worker)).collect()
 }
 
 /// Every distance the subgoal planners need, in one call (n robots, m frontiers).
@@ -339,25 +300,22 @@ pub fn subgoal_distances(
     let optimistic: Vec<u8> = known.iter().map(|&v| u8::from(v != OCCUPIED)).collect();
     let points = query.frontier_points;
     let (n, m) = (query.robots.len(), points.len());
-    // Every field also fills and frames the whole grid once.
-    let count = |mask: &[u8]| shape.len() / 8 + mask.iter().map(|&v| v as usize).sum::<usize>();
-    let (known_cost, unknown_cost, optimistic_cost) = (count(&known_space), count(&unknown), count(&optimistic));
 
     let mut jobs = Vec::new();
     if m > 0 {
-        jobs.push(Job { mask: &unknown, cost: unknown_cost, source: query.goal, readout: Readout::At(points) });
+        jobs.push(Job { mask: &unknown, source: query.goal, readout: Readout::At(points) });
         for &robot in query.robots {
-            jobs.push(Job { mask: &known_space, cost: known_cost, source: robot, readout: Readout::At(points) });
+            jobs.push(Job { mask: &known_space, source: robot, readout: Readout::At(points) });
         }
     }
     if n > 0 {
-        jobs.push(Job { mask: &optimistic, cost: optimistic_cost, source: query.goal, readout: Readout::From(query.robots) });
+        jobs.push(Job { mask: &optimistic, source: query.goal, readout: Readout::From(query.robots) });
     }
     if query.between_frontiers {
         // The graph is undirected and frontier points are traversable, so the upper
         // triangle suffices and the mirror makes the matrix exactly symmetric.
         for (i, &point) in points.iter().enumerate().take(m.saturating_sub(1)) {
-            jobs.push(Job { mask: &known_space, cost: known_cost, source: point, readout: Readout::After(points, i) });
+            jobs.push(Job { mask: &known_space, source: point, readout: Readout::After(points, i) });
         }
     }
     let mut results = run_jobs(&jobs, shape, workspace)?.into_iter();
@@ -437,7 +395,7 @@ mod tests {
     }
 
     #[test]
-    fn threaded_and_single_thread_agree_with_plain_fields() {
+    fn distances_agree_with_plain_fields() {
         let shape = Shape::new(150, 130);
         let mut state = 7u64;
         let known: Vec<i8> = (0..shape.len())
@@ -462,7 +420,7 @@ mod tests {
                 assert_eq!(d.robot_to_frontier[i * points.len() + j], field[shape.index(r, c)]);
             }
         }
-        // The single-thread path gives the same numbers on a grid below the threshold.
+        // A reused workspace gives the same numbers as a fresh one.
         let small = Shape::new(40, 30);
         let small_known = &known[..small.len()];
         let fs = extract_frontiers(small_known, small).unwrap();

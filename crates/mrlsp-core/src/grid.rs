@@ -106,14 +106,65 @@ impl Fifo {
 pub struct DistanceWorkspace {
     open: Vec<bool>,
     queues: [Fifo; 3],
-    /// Per cell, the number of the last pocket search that visited it (0: none).
+    pocket: PocketSearch,
+}
+
+/// Scratch memory of [`PocketSearch::closed`].
+#[derive(Debug, Default)]
+struct PocketSearch {
+    /// Per cell, the number of the last search that visited it (0: none).
     seen: Vec<u32>,
-    pockets: u32,
-    pocket_queue: Vec<usize>,
+    searches: u32,
+    queue: Vec<usize>,
+}
+
+impl PocketSearch {
+    /// Whether the 8-connected component of traversable cells around `start` has at
+    /// most [`POCKET_LIMIT`] cells, none of them reached by the search (`out` finite).
+    /// Such a component holds no source and no cell next to one, so no path enters it.
+    /// Make room for `count` searches on a grid of `shape`; returns the number of the
+    /// last search before them (those after it are new).
+    fn start(&mut self, shape: Shape, count: usize) -> u32 {
+        if self.seen.len() != shape.len() || self.searches as usize + count >= u32::MAX as usize {
+            self.seen.clear();
+            self.seen.resize(shape.len(), 0);
+            self.searches = 0;
+        }
+        self.searches
+    }
+
+    /// Call [`start`](Self::start) first.
+    fn closed(&mut self, traversable: &[u8], shape: Shape, start: usize, out: &[f64]) -> bool {
+        self.searches += 1;
+        let stamp = self.searches;
+        self.queue.clear();
+        self.queue.push(start);
+        self.seen[start] = stamp;
+        let mut head = 0;
+        while let Some(&index) = self.queue.get(head) {
+            head += 1;
+            if out[index].is_finite() || self.queue.len() > POCKET_LIMIT {
+                return false;
+            }
+            let (row, col) = (index / shape.cols, index % shape.cols);
+            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
+                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
+                    let next = shape.index(r, c);
+                    if traversable[next] != 0 && self.seen[next] != stamp {
+                        self.seen[next] = stamp;
+                        self.queue.push(next);
+                    }
+                }
+            }
+        }
+        true
+    }
 }
 
 /// A target's component is searched for a way in only up to this many cells.
 const POCKET_LIMIT: usize = 4096;
+/// Pockets are looked for only in searches that have settled this many cells.
+const POCKET_TRIGGER: usize = 4 * POCKET_LIMIT;
 
 impl DistanceWorkspace {
     /// An empty workspace; it grows to the largest grid it is used on.
@@ -160,85 +211,14 @@ impl DistanceWorkspace {
             shape.check_cell("targets", row, col)?;
         }
         shape.check_len("traversable", traversable.len())?;
-        for &(row, col) in sources {
-            shape.check_cell("sources", row, col)?;
-        }
-        // Cells where a path from a source may start: the sources and their neighbours.
-        let mut entries: Vec<usize> = Vec::new();
-        for &(row, col) in sources {
-            entries.push(shape.index(row, col));
-            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
-                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
-                    entries.push(shape.index(r, c));
-                }
-            }
-        }
-        entries.sort_unstable();
-        entries.dedup();
-        // Two kinds of target are never reached, and waiting for them would search all
-        // that the sources reach: walls (neither traversable nor a source), and cells of
-        // a small pocket of traversable cells that no path from a source enters (unseen
-        // space walled in by seen space, say). Their infinity is final without a search.
-        let mut flat = Vec::with_capacity(targets.len());
-        let mut verdicts: Vec<(u32, bool)> = Vec::new();
-        if self.seen.len() != shape.len() || self.pockets as usize + targets.len() >= u32::MAX as usize {
-            self.seen.clear();
-            self.seen.resize(shape.len(), 0);
-            self.pockets = 0;
-        }
-        let first = self.pockets;
-        for &(row, col) in targets {
-            let index = shape.index(row, col);
-            if sources.contains(&(row, col)) {
-                flat.push(index);
-                continue;
-            }
-            if traversable[index] == 0 {
-                continue;
-            }
-            let seen = self.seen[index];
-            let closed = match verdicts.iter().find(|v| v.0 == seen && seen > first) {
-                Some(&(_, closed)) => closed,
-                None => {
-                    let closed = self.closed_pocket(traversable, shape, index, &entries);
-                    verdicts.push((self.pockets, closed));
-                    closed
-                }
-            };
-            if !closed {
-                flat.push(index);
-            }
-        }
-        self.search(traversable, shape, sources, Some(&flat), out)
-    }
-
-    /// Whether the 8-connected component of traversable cells around `start` has at
-    /// most [`POCKET_LIMIT`] cells and none of them is an `entries` cell (sorted).
-    fn closed_pocket(&mut self, traversable: &[u8], shape: Shape, start: usize, entries: &[usize]) -> bool {
-        self.pockets += 1;
-        let stamp = self.pockets;
-        let queue = &mut self.pocket_queue;
-        queue.clear();
-        queue.push(start);
-        self.seen[start] = stamp;
-        let mut head = 0;
-        while let Some(&index) = queue.get(head) {
-            head += 1;
-            if entries.binary_search(&index).is_ok() || queue.len() > POCKET_LIMIT {
-                return false;
-            }
-            let (row, col) = (index / shape.cols, index % shape.cols);
-            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
-                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
-                    let next = shape.index(r, c);
-                    if traversable[next] != 0 && self.seen[next] != stamp {
-                        self.seen[next] = stamp;
-                        queue.push(next);
-                    }
-                }
-            }
-        }
-        true
+        // A wall target (neither traversable nor a source) is never reached: its infinity
+        // is final from the start, and waiting for it would search all the sources reach.
+        let flat: Vec<usize> = targets
+            .iter()
+            .filter(|&&cell| traversable[shape.index(cell.0, cell.1)] != 0 || sources.contains(&cell))
+            .map(|&(row, col)| shape.index(row, col))
+            .collect();
+        self.search(traversable, shape, sources, Some(flat), out)
     }
 
     /// The search behind both entry points; `targets` (flat indices) stops it early.
@@ -247,7 +227,7 @@ impl DistanceWorkspace {
         traversable: &[u8],
         shape: Shape,
         sources: &[(usize, usize)],
-        targets: Option<&[usize]>,
+        mut targets: Option<Vec<usize>>,
         out: &mut [f64],
     ) -> Result<(), CoreError> {
         shape.check_len("traversable", traversable.len())?;
@@ -289,6 +269,8 @@ impl DistanceWorkspace {
             queues[0].entries.push((0.0, ((row + 1) * width + col + 1) as u32, index as u32));
         }
         let mut next_check = 0.0;
+        let mut pockets_checked = false;
+        let mut popped = 0usize;
         loop {
             let (d0, d1, d2) = (queues[0].peek(), queues[1].peek(), queues[2].peek());
             let which = if d0 <= d1 && d0 <= d2 {
@@ -302,9 +284,35 @@ impl DistanceWorkspace {
             let Some(&(d, framed, index)) = queue.entries.get(queue.head) else { break };
             // `d` is the smallest distance left in the queues, and a relaxation adds at
             // least 1, so a target at or below it can no longer improve.
-            if let Some(targets) = targets {
+            if let Some(targets) = targets.as_mut() {
                 if d >= next_check {
                     let largest = targets.iter().map(|&t| out[t]).fold(0.0, f64::max);
+                    if largest.is_infinite() && !pockets_checked && popped >= POCKET_TRIGGER {
+                        // A long search (the sources long expanded), every target reached so
+                        // far final and the rest not reached yet: drop those walled in a
+                        // small pocket that no path enters (unseen space enclosed by seen
+                        // space, say), once. Targets of one component share its verdict.
+                        let reached = targets.iter().map(|&t| out[t]).filter(|v| v.is_finite()).fold(0.0, f64::max);
+                        if reached <= d {
+                            pockets_checked = true;
+                            let pocket = &mut self.pocket;
+                            let mut verdicts: Vec<(u32, bool)> = Vec::new();
+                            let first = pocket.start(shape, targets.len());
+                            targets.retain(|&t| {
+                                if out[t].is_finite() {
+                                    return true;
+                                }
+                                let seen = pocket.seen[t];
+                                if let Some(&(_, closed)) = verdicts.iter().find(|v| v.0 == seen && seen > first) {
+                                    return !closed;
+                                }
+                                let closed = pocket.closed(traversable, shape, t, out);
+                                verdicts.push((pocket.searches, closed));
+                                !closed
+                            });
+                            continue;
+                        }
+                    }
                     if largest <= d {
                         break;
                     }
@@ -317,6 +325,7 @@ impl DistanceWorkspace {
             if d > out[index] {
                 continue;
             }
+            popped += 1;
             for (steps, cost, target) in [(&side, 1.0, 1), (&diagonal, DIAGONAL_COST, 2)] {
                 let candidate = d + cost;
                 for &(framed_offset, offset) in steps {
@@ -598,6 +607,40 @@ mod tests {
             stopped_early += usize::from(out != full);
         }
         assert!(stopped_early > 50, "the search stopped early in only {stopped_early} of 200 trials");
+        // Large grids with many walled-in pockets, where the pocket test runs.
+        let mut dropped = 0;
+        for trial in 0..40 {
+            let shape = Shape::new(150 + next(100) as usize, 150 + next(100) as usize);
+            let walls = 30 + next(15);
+            let mut cells: Vec<u8> = (0..shape.len()).map(|_| u8::from(next(100) >= walls)).collect();
+            let mut cell = || (next(shape.rows as u64 - 5) as usize, next(shape.cols as u64 - 5) as usize);
+            let sources: Vec<_> = (0..1 + trial % 3).map(|_| cell()).collect();
+            let mut targets: Vec<_> = (0..1 + trial % 10).map(|_| cell()).collect();
+            // Walled-in 3 x 3 pockets (sources drawn later may land inside one).
+            for _ in 0..3 {
+                let (row, col) = cell();
+                for r in row..row + 5 {
+                    for c in col..col + 5 {
+                        let ring = r == row || r == row + 4 || c == col || c == col + 4;
+                        cells[shape.index(r, c)] = u8::from(!ring);
+                    }
+                }
+                targets.push((row + 2, col + 2));
+            }
+            let sources: Vec<_> = sources.into_iter().chain((trial % 7 == 0).then(&mut cell)).collect();
+            let full = distance_field(&cells, shape, &sources).unwrap();
+            let mut out = vec![-7.0; shape.len()];
+            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out).unwrap();
+            for &(row, col) in &targets {
+                let k = shape.index(row, col);
+                assert_eq!(out[k].to_bits(), full[k].to_bits(), "large trial {trial} target {:?}", (row, col));
+            }
+            // Unreachable traversable targets, yet a search that stopped early.
+            let unreachable = targets.iter().any(|&(r, c)| cells[shape.index(r, c)] != 0 && full[shape.index(r, c)].is_infinite());
+            let settled = |field: &[f64]| field.iter().filter(|v| v.is_finite()).count();
+            dropped += usize::from(unreachable && settled(&out) < settled(&full));
+        }
+        assert!(dropped > 5, "pockets were skipped in only {dropped} of 40 trials");
         // Bad targets are errors.
         let shape = Shape::new(2, 2);
         let mut out = vec![0.0; 4];
@@ -606,27 +649,28 @@ mod tests {
 
     #[test]
     fn a_walled_in_target_does_not_make_the_search_exhaustive() {
-        // 200 x 200 open cells; a 3 x 3 pocket walled in at the far corner; the source
+        // 400 x 400 open cells; a 3 x 3 pocket walled in at the far corner; the source
         // and a near target at the other corner.
-        let shape = Shape::new(200, 200);
+        let shape = Shape::new(400, 400);
         let mut cells = vec![1u8; shape.len()];
-        for row in 190..195 {
-            for col in 190..195 {
-                let ring = row == 190 || row == 194 || col == 190 || col == 194;
+        for row in 390..395 {
+            for col in 390..395 {
+                let ring = row == 390 || row == 394 || col == 390 || col == 394;
                 cells[shape.index(row, col)] = u8::from(!ring);
             }
         }
         let mut ws = DistanceWorkspace::new();
         let mut out = vec![0.0; shape.len()];
-        let targets = [(3, 4), (192, 192), (194, 194)];
+        let targets = [(3, 4), (392, 392), (394, 394)];
         ws.distances_until_into(&cells, shape, &[(0, 0)], &targets, &mut out).unwrap();
         assert!((out[shape.index(3, 4)] - (3.0 * DIAGONAL_COST + 1.0)).abs() < EPS);
-        assert!(out[shape.index(192, 192)].is_infinite() && out[shape.index(194, 194)].is_infinite());
-        // The far half of the grid was never searched.
-        assert!(out[shape.index(100, 100)].is_infinite());
+        assert!(out[shape.index(392, 392)].is_infinite() && out[shape.index(394, 394)].is_infinite());
+        // The search stopped after about POCKET_TRIGGER cells, far from the pocket.
+        let searched = out.iter().filter(|v| v.is_finite()).count();
+        assert!(searched < 2 * POCKET_TRIGGER, "{searched} cells searched");
         // A pocket with a way in (the source inside it) is searched as usual.
-        ws.distances_until_into(&cells, shape, &[(191, 191)], &[(193, 193)], &mut out).unwrap();
-        assert!((out[shape.index(193, 193)] - 2.0 * DIAGONAL_COST).abs() < EPS);
+        ws.distances_until_into(&cells, shape, &[(391, 391)], &[(393, 393)], &mut out).unwrap();
+        assert!((out[shape.index(393, 393)] - 2.0 * DIAGONAL_COST).abs() < EPS);
     }
 
     #[test]

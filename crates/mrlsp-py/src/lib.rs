@@ -26,7 +26,7 @@ use pyo3::types::{PyTuple, PyType};
 thread_local! {
     /// Scratch memory of the distance field, kept per thread between calls.
     static WORKSPACE: RefCell<DistanceWorkspace> = RefCell::new(DistanceWorkspace::new());
-    /// Scratch memory of the subgoal distances (two search threads), kept per thread.
+    /// Scratch memory of the subgoal distances, kept per thread.
     static SUBGOAL_WORKSPACE: RefCell<SubgoalWorkspace> = RefCell::new(SubgoalWorkspace::new());
     /// The field behind `distances_at`, kept per thread between calls.
     static FIELD: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
