@@ -179,9 +179,9 @@ def bench_stopped_search(repeats: int) -> dict[str, object]:
             ),
             repeats,
         )
-        times.setdefault("subgoal_distances (all, 2 threads)", {}).setdefault("stopped", []).extend(
-            all_jobs
-        )
+        times.setdefault("subgoal_distances (all three, one call)", {}).setdefault(
+            "stopped", []
+        ).extend(all_jobs)
     return {
         "maps": [f"seed {c['seed']} step {c['step']}" for c in maps],
         "grid_shape": list(maps[0]["view"].known.shape),
