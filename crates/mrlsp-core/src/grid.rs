@@ -119,9 +119,6 @@ struct PocketSearch {
 }
 
 impl PocketSearch {
-    /// Whether the 8-connected component of traversable cells around `start` has at
-    /// most [`POCKET_LIMIT`] cells, none of them reached by the search (`out` finite).
-    /// Such a component holds no source and no cell next to one, so no path enters it.
     /// Make room for `count` searches on a grid of `shape`; returns the number of the
     /// last search before them (those after it are new).
     fn start(&mut self, shape: Shape, count: usize) -> u32 {
@@ -133,7 +130,10 @@ impl PocketSearch {
         self.searches
     }
 
-    /// Call [`start`](Self::start) first.
+    /// Whether the 8-connected component of traversable cells around `start` has at
+    /// most [`POCKET_LIMIT`] cells, none of them reached by the search (`out` finite).
+    /// Once the sources are expanded, such a component holds no source and no cell
+    /// next to one, so no path enters it. Call [`start`](Self::start) first.
     fn closed(&mut self, traversable: &[u8], shape: Shape, start: usize, out: &[f64]) -> bool {
         self.searches += 1;
         let stamp = self.searches;
@@ -197,8 +197,11 @@ impl DistanceWorkspace {
     /// cells hold the full field's value, a larger tentative distance, or infinity.
     /// Cells settle in order of distance, so the search stops once the nearest
     /// unsettled distance reaches the largest target distance. Targets that are walls
-    /// (neither traversable nor a source) are infinite without a search; a traversable
-    /// target that no path reaches makes it search everything it can reach.
+    /// (neither traversable nor a source) are infinite without a search. Once the
+    /// search has settled [`POCKET_TRIGGER`] cells with only unreached targets left,
+    /// those in a closed pocket of at most [`POCKET_LIMIT`] traversable cells are
+    /// dropped (infinite); any other unreachable target makes it search everything it
+    /// can reach.
     pub fn distances_until_into(
         &mut self,
         traversable: &[u8],
