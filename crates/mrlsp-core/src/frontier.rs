@@ -6,7 +6,7 @@
 //! and Khanal and Stein, ICRA 2023).
 
 use crate::error::CoreError;
-use crate::grid::{connected_components, DistanceWorkspace, Shape, DIAGONAL_COST};
+use crate::grid::{connected_components, DistanceWorkspace, Shape};
 
 /// Cell value of the known map: not yet observed.
 pub const UNKNOWN: i8 = -1;
@@ -223,11 +223,7 @@ impl Job<'_> {
                         out.push(cell);
                         continue;
                     }
-                    for (row, col) in neighbours(shape, cell) {
-                        if traversable((row, col)) {
-                            out.push((row, col));
-                        }
-                    }
+                    out.extend(shape.neighbours(cell.0, cell.1).map(|(r, c, _)| (r, c)).filter(|&n| traversable(n)));
                 }
                 out
             }
@@ -248,22 +244,13 @@ impl Job<'_> {
             return field[shape.index(cell.0, cell.1)];
         }
         let mut best = f64::INFINITY;
-        for (row, col) in neighbours(shape, cell) {
+        for (row, col, step) in shape.neighbours(cell.0, cell.1) {
             if traversable((row, col)) {
-                let step = if row != cell.0 && col != cell.1 { DIAGONAL_COST } else { 1.0 };
                 best = best.min(step + field[shape.index(row, col)]);
             }
         }
         best
     }
-}
-
-/// The 8-neighbours of `cell` inside the grid, in raster order.
-fn neighbours(shape: Shape, cell: (usize, usize)) -> impl Iterator<Item = (usize, usize)> {
-    (-1isize..=1).flat_map(move |d_row| (-1isize..=1).map(move |d_col| (d_row, d_col))).filter_map(move |(d_row, d_col)| {
-        let (row, col) = (cell.0.checked_add_signed(d_row)?, cell.1.checked_add_signed(d_col)?);
-        ((d_row, d_col) != (0, 0) && row < shape.rows && col < shape.cols).then_some((row, col))
-    })
 }
 
 /// Run `jobs` one after the other on one thread. (Two threads were no faster once
@@ -342,7 +329,7 @@ pub fn subgoal_distances(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::distance_field;
+    use crate::grid::{distance_field, DIAGONAL_COST};
 
     /// `?` unknown, `.` free, `#` occupied.
     fn map(text: &str) -> (Vec<i8>, Shape) {

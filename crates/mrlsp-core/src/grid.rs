@@ -57,6 +57,14 @@ impl Shape {
         (r < self.rows && c < self.cols).then_some((r, c))
     }
 
+    /// The 8-neighbours `(row, col, step cost)` of `(row, col)` inside the grid, in
+    /// [`NEIGHBOURS_8`] order.
+    pub(crate) fn neighbours(self, row: usize, col: usize) -> impl Iterator<Item = (usize, usize, f64)> {
+        NEIGHBOURS_8
+            .iter()
+            .filter_map(move |&(d_row, d_col, step)| self.offset(row, col, d_row, d_col).map(|(r, c)| (r, c, step)))
+    }
+
     fn check_len(&self, name: &'static str, len: usize) -> Result<(), CoreError> {
         if len != self.len() {
             return Err(CoreError::invalid(
@@ -147,13 +155,11 @@ impl PocketSearch {
                 return false;
             }
             let (row, col) = (index / shape.cols, index % shape.cols);
-            for &(d_row, d_col, _) in &NEIGHBOURS_8 {
-                if let Some((r, c)) = shape.offset(row, col, d_row, d_col) {
-                    let next = shape.index(r, c);
-                    if traversable[next] != 0 && self.seen[next] != stamp {
-                        self.seen[next] = stamp;
-                        self.queue.push(next);
-                    }
+            for (r, c, _) in shape.neighbours(row, col) {
+                let next = shape.index(r, c);
+                if traversable[next] != 0 && self.seen[next] != stamp {
+                    self.seen[next] = stamp;
+                    self.queue.push(next);
                 }
             }
         }
