@@ -3,7 +3,7 @@
 A checkpoint is one file written by ``torch.save`` holding only tensors, strings and
 numbers, so it loads with ``torch.load(path, weights_only=True)`` (no pickled code runs)::
 
-    {"format": "mrlsp-subgoalnet", "version": 1, "world": "office",
+    {"format": "mrlsp-subgoalnet", "version": 1, "world": "office", "world_version": 2,
      "net_config": "<json of NetConfig>", "metadata": "<json: data, training, metrics>",
      "sha256": "<hex digest of the weights>", "state_dict": {name: tensor}}
 
@@ -77,7 +77,8 @@ def read_weights_file(path: str | os.PathLike[str], kind: str, version: int) -> 
         FileNotFoundError: ``path`` does not exist.
         CheckpointError: the file is not a readable weights-only file (corrupt,
             truncated, or holding pickled objects), is of another format or version,
-            holds no tensors, or fails its checksum.
+            holds no tensors, fails its checksum, or was made for worlds of another
+            generator version (:data:`mrlsp_env.maps.GENERATOR_VERSIONS`).
     """
     path = Path(path)
     if not path.exists():
@@ -107,7 +108,29 @@ def read_weights_file(path: str | os.PathLike[str], kind: str, version: int) -> 
         raise CheckpointError(f"{path} holds no state_dict of tensors")
     if weights_digest(state) != payload.get("sha256"):
         raise CheckpointError(f"{path} fails its checksum: the weights were altered or damaged")
+    _check_world_version(path, payload)
     return payload
+
+
+def world_header(world: str) -> dict[str, Any]:
+    """The header fields that tie a weights file to its worlds: kind and generator version."""
+    from mrlsp_env.maps import GENERATOR_VERSIONS
+
+    return {"world": str(world), "world_version": GENERATOR_VERSIONS.get(str(world))}
+
+
+def _check_world_version(path: Path, payload: dict[str, Any]) -> None:
+    """Refuse weights trained on worlds of another generator version (files without one: 1)."""
+    from mrlsp_env.maps import GENERATOR_VERSIONS
+
+    world = payload.get("world")
+    current = GENERATOR_VERSIONS.get(str(world))
+    stored = payload.get("world_version", 1)
+    if current is not None and stored != current:
+        raise CheckpointError(
+            f"{path} was trained on {world} worlds of generator version {stored}, but this "
+            f"code generates version {current}; the worlds differ, so retrain on the new worlds"
+        )
 
 
 def save_checkpoint(
@@ -117,7 +140,7 @@ def save_checkpoint(
     header = {
         "format": FORMAT,
         "version": VERSION,
-        "world": str(world),
+        **world_header(world),
         "net_config": json.dumps(net.config.to_dict(), sort_keys=True),
         "metadata": json.dumps(metadata, sort_keys=True),
     }

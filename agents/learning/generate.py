@@ -102,7 +102,13 @@ class GenerateSettings:
 
     def to_json(self) -> dict[str, Any]:
         """The settings as stored in the manifest."""
-        return {"format": FORMAT_VERSION, **json.loads(json.dumps(asdict(self)))}
+        from mrlsp_env.maps import generator_version
+
+        return {
+            "format": FORMAT_VERSION,
+            "world_version": generator_version(self.world),
+            **json.loads(json.dumps(asdict(self))),
+        }
 
 
 def _make_env(settings: GenerateSettings) -> Any:
@@ -270,6 +276,7 @@ def _check_manifest(out: Path, settings: GenerateSettings) -> dict[str, Any]:
     if not path.exists():
         return {"settings": settings.to_json(), "maps": {}}
     manifest = json.loads(path.read_text(encoding="utf-8"))
+    check_world_version(path, manifest.get("settings", {}))
     if manifest.get("settings") != settings.to_json():
         raise ValueError(
             f"{out} holds data of other settings:\n"
@@ -371,6 +378,24 @@ def _finish(manifest: dict[str, Any]) -> dict[str, Any]:
     return manifest
 
 
+def check_world_version(path: str | os.PathLike[str], settings: Mapping[str, Any]) -> None:
+    """Raise ``ValueError`` if data ``settings`` were made from another generator version.
+
+    Manifests written before versions were recorded count as version 1.
+    """
+    from mrlsp_env.maps import generator_version
+
+    world = settings.get("world")
+    stored = int(settings.get("world_version", 1))
+    current = generator_version(str(world))
+    if stored != current:
+        raise ValueError(
+            f"{path}: this data set was made from {world} worlds of generator version "
+            f"{stored}, but this code generates version {current}; the worlds differ, so "
+            "regenerate it with `python -m agents.learning.generate` into a new folder"
+        )
+
+
 def load_shards(
     folder: str | os.PathLike[str], seeds: Sequence[int] | None = None
 ) -> dict[str, np.ndarray]:
@@ -384,6 +409,7 @@ def load_shards(
     if not path.exists():
         raise FileNotFoundError(f"{path} not found; run `python -m agents.learning.generate` first")
     manifest = json.loads(path.read_text(encoding="utf-8"))
+    check_world_version(path, manifest.get("settings", {}))
     wanted = sorted(int(s) for s in manifest["maps"]) if seeds is None else [int(s) for s in seeds]
     parts = []
     for seed in wanted:

@@ -24,7 +24,12 @@ import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from agents.learning.checkpoint import CheckpointError, read_weights_file, write_weights_file
+from agents.learning.checkpoint import (
+    CheckpointError,
+    read_weights_file,
+    world_header,
+    write_weights_file,
+)
 from agents.rl.observations import ObservationConfig, RobotView
 
 __all__ = [
@@ -209,7 +214,7 @@ def save_policy(
     header = {
         "format": FORMAT,
         "version": VERSION,
-        "world": str(world),
+        **world_header(world),
         "num_actions": int(num_actions),
         "observation": observation.to_json(),
         "settings": settings.to_json(),

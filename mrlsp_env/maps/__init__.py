@@ -9,7 +9,16 @@ from __future__ import annotations
 from typing import Any
 
 from mrlsp_env.maps import maze, office
-from mrlsp_env.maps.world import FREE, OCCUPIED, UNKNOWN, Pose, Semantic, World
+from mrlsp_env.maps.world import (
+    FREE,
+    GENERATOR_VERSIONS,
+    OCCUPIED,
+    UNKNOWN,
+    Pose,
+    Semantic,
+    World,
+    generator_version,
+)
 
 WORLD_KINDS: tuple[str, ...] = ("office", "maze")
 _MODULES = {"office": office, "maze": maze}
@@ -35,6 +44,7 @@ def small_config(kind: str) -> Any:
 
 __all__ = [
     "FREE",
+    "GENERATOR_VERSIONS",
     "OCCUPIED",
     "UNKNOWN",
     "WORLD_KINDS",
@@ -42,6 +52,7 @@ __all__ = [
     "Semantic",
     "World",
     "generate",
+    "generator_version",
     "maze",
     "office",
     "small_config",

@@ -62,16 +62,14 @@ from mrlsp_env.maps.common import (
 )
 from mrlsp_env.maps.world import FREE, Semantic, World, occupancy_from_semantic
 
-__all__ = ["OfficeConfig", "generate"]
+__all__ = ["OfficeConfig", "OfficeLayout", "generate", "generate_with_layout"]
 
 # Bounded retries, so that generation always ends. They are not config fields because
 # they change no property of the worlds, only how hard the generator tries.
 _LAYOUT_ATTEMPTS = 10
 """Whole layouts drawn before giving up on a start-goal pair that is far enough apart."""
-_START_ATTEMPTS = 10
-"""Start cells drawn per layout, each with a distance field to look for a far goal."""
-_CONNECTING_ATTEMPTS = 20
-"""Random positions tried for each connecting room."""
+_START_ATTEMPTS = 100
+"""Start-goal pairs drawn per layout, each checked with one distance field."""
 
 Rect = tuple[int, int, int, int]
 """``(row0, row1, col0, col1)``: a half-open block of grid cells."""
@@ -137,7 +135,7 @@ class OfficeConfig:
     cols: int = 300
     resolution_m: float = 0.5
     max_hallways: int = 5
-    hallway_tries: int = 1000
+    hallway_tries: int = 10000
     boundary_margin_cells: int = 30
     min_hallway_spacing_cells: int = 30
     hallway_width_cells: int = 11
@@ -314,49 +312,65 @@ class _Hallway:
         return along0, along1, across0, across1
 
 
-def _line_gap(a: _Hallway, b: _Hallway) -> int:
-    """Chebyshev distance between two lines' cells: 0 where they cross or overlap."""
+def _touches(a: _Hallway, b: _Hallway) -> bool:
+    """Whether two lines' cells touch or cross (8-connected: Chebyshev gap at most 1)."""
     ar0, ar1, ac0, ac1 = a.box()
     br0, br1, bc0, bc1 = b.box()
-    d_row = max(0, ar0 - br1, br0 - ar1)
-    d_col = max(0, ac0 - bc1, bc0 - ac1)
-    return max(d_row, d_col)
+    return max(0, ar0 - br1, br0 - ar1) <= 1 and max(0, ac0 - bc1, bc0 - ac1) <= 1
 
 
 def _hallways(rng: np.random.Generator, cfg: OfficeConfig) -> list[_Hallway]:
     """Grow the hallway centrelines (stage 1 of the module docstring)."""
-    margin = cfg.boundary_margin_cells
-    last_row, last_col = cfg.rows - 1 - margin, cfg.cols - 1 - margin
-    # A stub shorter than a room cannot hold one, so it only adds a dead end.
-    min_length = cfg.room_length_min_cells
+    spacing = cfg.min_hallway_spacing_cells
+    low = cfg.boundary_margin_cells + 1
+    row_end, col_end = (
+        cfg.rows - cfg.boundary_margin_cells - 1,
+        cfg.cols - cfg.boundary_margin_cells - 1,
+    )
+    # Rows barred to horizontal lines and columns barred to vertical lines.
+    barred_rows: set[int] = set()
+    barred_cols: set[int] = set()
     accepted: list[_Hallway] = []
     for _ in range(cfg.hallway_tries):
         if len(accepted) >= cfg.max_hallways:
             break
-        row = int(rng.integers(margin, last_row + 1))
-        col = int(rng.integers(margin, last_col + 1))
-        direction = int(rng.integers(4))
-        if direction == 0:  # up
-            cand = _Hallway(False, col, margin, row)
-        elif direction == 1:  # down
-            cand = _Hallway(False, col, row, last_row)
-        elif direction == 2:  # left
-            cand = _Hallway(True, row, margin, col)
-        else:  # right
-            cand = _Hallway(True, row, col, last_col)
-        if cand.hi - cand.lo + 1 < min_length:
-            continue
-        crossings = 0
-        for other in accepted:
-            gap = _line_gap(cand, other)
-            if gap == 0 and cand.horizontal != other.horizontal:
-                crossings += 1
-            elif gap <= cfg.min_hallway_spacing_cells:
-                break
-        else:
-            # Exactly one crossing keeps the network one tree: connected, no loops.
-            if not accepted or crossings == 1:
-                accepted.append(cand)
+        row = int(rng.integers(low, row_end))
+        col = int(rng.integers(low, col_end))
+        # Room to grow towards each boundary: down, up, left, right.
+        room = (row_end - row, row - low + 1, col - low + 1, col_end - col)
+        for direction in sorted(range(4), key=lambda d: -room[d]):
+            vertical = direction < 2
+            if (col in barred_cols) if vertical else (row in barred_rows):
+                continue
+            if direction == 0:
+                cand = _Hallway(False, col, row, row_end)
+            elif direction == 1:
+                cand = _Hallway(False, col, low, row)
+            elif direction == 2:
+                cand = _Hallway(True, row, low, col)
+            else:
+                cand = _Hallway(True, row, col, col_end)
+            # The lines must stay one 8-connected network.
+            if accepted and not any(_touches(cand, other) for other in accepted):
+                continue
+            accepted.append(cand)
+            if vertical:
+                barred_cols.update(range(max(col - spacing, low), min(col + spacing + 1, col_end)))
+                behind = (
+                    range(max(row - spacing, low), row)
+                    if direction == 0
+                    else range(row, min(row + spacing, row_end))
+                )
+                barred_rows.update(behind)
+            else:
+                barred_rows.update(range(max(row - spacing, low), min(row + spacing + 1, row_end)))
+                behind = (
+                    range(col, min(col + spacing, col_end))
+                    if direction == 2
+                    else range(max(col - spacing, low), col)
+                )
+                barred_cols.update(behind)
+            break
     return accepted
 
 
@@ -415,49 +429,109 @@ def _corner_doors(
     ]
 
 
-def _connecting_rooms(
-    rng: np.random.Generator, semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeConfig
-) -> list[Rect]:
-    """Fill gaps between close parallel hallways with two-door rooms (stage 2)."""
-    half, wall = cfg.hallway_width_cells // 2, cfg.wall_thickness_cells
-    rooms: list[Rect] = []
+def _cell(hall: _Hallway, along: int, across: int) -> tuple[int, int]:
+    """Return the ``(row, col)`` of a cell given along and across ``hall``."""
+    return (across, along) if hall.horizontal else (along, across)
+
+
+def _stretch_end(
+    semantic: np.ndarray, near: _Hallway, far: _Hallway, along: int, step: int, half: int
+) -> tuple[int, bool]:
+    """Walk along two parallel hallways from ``along`` towards ``step`` (+1 or -1).
+
+    Returns ``(stop, open_end)``. ``stop`` is the first position where a gap cell just
+    off either hallway's edge is hallway (another hallway crosses the gap: ``open_end``
+    is False), or where the next centreline cell of either hallway is not hallway (one
+    of them ends there: ``open_end`` is True).
+    """
+    rows, cols = semantic.shape
+    while True:
+        along += step
+        for hall, edge in ((near, near.fixed + half + 1), (far, far.fixed - half - 1)):
+            if semantic[_cell(hall, along, edge)] == Semantic.HALLWAY:
+                return along, False
+        for hall in (near, far):
+            row, col = _cell(hall, along + step, hall.fixed)
+            if not (0 <= row < rows and 0 <= col < cols) or semantic[row, col] != Semantic.HALLWAY:
+                return along, True
+
+
+def _connecting_rooms(semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeConfig) -> list[Rect]:
+    """Join close parallel hallways with two-door rooms where their open ends allow (stage 2).
+
+    As the reference's "special rooms": for two parallel hallways whose centrelines are
+    ``connecting_distance_min_cells`` to ``connecting_distance_max_cells`` apart and a
+    third hallway that crosses both, walk from the crossing along the pair, on each
+    side. Where the walk reaches the end of one of the two hallways more than a room's
+    length past the crossing, without meeting another hallway across the gap, a room of
+    ``room_length_max_cells`` fills the gap at that end, with a door onto each hallway at
+    opposite corners. Pairs are taken nearest first; the rooms draw no random numbers.
+    """
+    half, wall, length = (
+        cfg.hallway_width_cells // 2,
+        cfg.wall_thickness_cells,
+        cfg.room_length_max_cells,
+    )
+    pairs = []
     for i, first in enumerate(halls):
         for second in halls[i + 1 :]:
             if first.horizontal != second.horizontal:
                 continue
             near, far = sorted((first, second), key=lambda h: h.fixed)
             distance = far.fixed - near.fixed
-            if not (
-                cfg.connecting_distance_min_cells <= distance <= cfg.connecting_distance_max_cells
+            if (
+                not cfg.connecting_distance_min_cells
+                <= distance
+                <= cfg.connecting_distance_max_cells
             ):
                 continue
-            # Along-range where both hallways run, so both doors can open onto them.
-            along_lo = max(near.lo, far.lo) - half
-            along_hi = min(near.hi, far.hi) + half
-            near_door = (near.fixed + half + 1, near.fixed + half + 1 + wall)
-            near_out = (near.fixed + half, near.fixed + half + 1)
-            far_door = (far.fixed - half - wall, far.fixed - half)
-            far_out = (far.fixed - half, far.fixed - half + 1)
-            across = (near_door[1], far_door[0])
-            for _ in range(cfg.max_connecting_rooms_per_pair):
-                for _ in range(_CONNECTING_ATTEMPTS):
-                    length = int(
-                        rng.integers(cfg.room_length_min_cells, cfg.room_length_max_cells + 1)
-                    )
-                    if along_hi - along_lo + 1 < length:
-                        break
-                    a0 = int(rng.integers(along_lo, along_hi - length + 2))
-                    flips = rng.integers(2, size=2)
-                    room = near.rect(a0, a0 + length, *across)
-                    doors = [
-                        _corner_doors(
-                            near, a0, a0 + length, near_door, near_out, cfg, bool(flips[0])
-                        ),
-                        _corner_doors(far, a0, a0 + length, far_door, far_out, cfg, bool(flips[1])),
-                    ]
-                    if _place_room(semantic, room, doors, wall):
-                        rooms.append(room)
-                        break
+            for cross in halls:
+                if (
+                    cross.horizontal != near.horizontal
+                    and _touches(cross, near)
+                    and _touches(cross, far)
+                ):
+                    pairs.append((distance, near, far, cross))
+    pairs.sort(key=lambda p: p[0])  # stable: ties keep the hallways' order
+    near_door_across = lambda h: (h.fixed + half + 1, h.fixed + half + 1 + wall)  # noqa: E731
+    rooms: list[Rect] = []
+    for _, near, far, cross in pairs:
+        placed = 0
+        for step in (1, -1):
+            if placed >= cfg.max_connecting_rooms_per_pair:
+                break
+            # The walk starts at the crossing hallway's edge.
+            stop, open_end = _stretch_end(
+                semantic, near, far, cross.fixed + step * half, step, half
+            )
+            if not open_end:
+                continue
+            a0 = stop - length if step > 0 else stop + 1
+            a1 = a0 + length
+            room = near.rect(a0, a1, near.fixed + half + 1 + wall, far.fixed - half - wall)
+            doors = [
+                _corner_doors(
+                    near,
+                    a0,
+                    a1,
+                    near_door_across(near),
+                    (near.fixed + half, near.fixed + half + 1),
+                    cfg,
+                    False,
+                ),
+                _corner_doors(
+                    far,
+                    a0,
+                    a1,
+                    (far.fixed - half - wall, far.fixed - half),
+                    (far.fixed - half, far.fixed - half + 1),
+                    cfg,
+                    True,
+                ),
+            ]
+            if _place_room(semantic, room, doors, wall):
+                rooms.append(room)
+                placed += 1
     return rooms
 
 
@@ -594,15 +668,16 @@ def _start_goal(
         if clear.any():
             pool = clear
     cells = np.flatnonzero(pool)
-    if cells.size == 0:
+    if cells.size < 2:
         return None
     cols = occupancy.shape[1]
+    # Pairs are drawn uniformly and kept when far enough apart (rejection sampling, as
+    # the reference): every pair at least the least path length apart is equally likely.
     for _ in range(_START_ATTEMPTS):
-        start = divmod(int(cells[rng.integers(cells.size)]), cols)
+        start_index, goal_index = (int(v) for v in rng.choice(cells.size, size=2, replace=False))
+        start, goal = divmod(int(cells[start_index]), cols), divmod(int(cells[goal_index]), cols)
         dist = grid.distance_field(free, [start])
-        far = cells[dist.ravel()[cells] >= cfg.min_start_goal_path_cells]
-        if far.size:
-            goal = divmod(int(far[rng.integers(far.size)]), cols)
+        if dist[goal] >= cfg.min_start_goal_path_cells:
             return start, goal, grid.shortest_path(dist, goal)
     return None
 
@@ -616,7 +691,26 @@ def _resolve(cfg: object) -> OfficeConfig:
     return cfg
 
 
-def _floorplan(rng: np.random.Generator, cfg: OfficeConfig) -> np.ndarray | None:
+@dataclass(frozen=True)
+class OfficeLayout:
+    """The parts an office was built from, for statistics and tests.
+
+    Attributes:
+        hallways: Hallway centrelines as inclusive ``(row0, row1, col0, col1)`` boxes of
+            one-cell lines, in the order they were accepted.
+        rooms: Every room as a half-open ``(row0, row1, col0, col1)`` block.
+        connecting_rooms: How many of :attr:`rooms` (the first ones) are connecting
+            rooms with a door onto each of two hallways.
+    """
+
+    hallways: tuple[tuple[int, int, int, int], ...]
+    rooms: tuple[Rect, ...]
+    connecting_rooms: int
+
+
+def _floorplan(
+    rng: np.random.Generator, cfg: OfficeConfig
+) -> tuple[np.ndarray, OfficeLayout] | None:
     """Draw one floorplan's semantic grid (stages 1-5 but the poses); None if no hallway."""
     halls = _hallways(rng, cfg)
     if not halls:
@@ -626,13 +720,15 @@ def _floorplan(rng: np.random.Generator, cfg: OfficeConfig) -> np.ndarray | None
     for hall in halls:
         r0, r1, c0, c1 = hall.box()
         semantic[r0 - half : r1 + half + 1, c0 - half : c1 + half + 1] = Semantic.HALLWAY
-    rooms = _connecting_rooms(rng, semantic, halls, cfg)
+    rooms = _connecting_rooms(semantic, halls, cfg)
+    connecting = len(rooms)
     rooms += _end_rooms(rng, semantic, halls, cfg)
     rooms += _side_rooms(rng, semantic, halls, cfg)
     _tables(rng, semantic, rooms, cfg)
     _fill_unreachable(semantic, halls)
     _classify_walls(semantic)
-    return semantic
+    layout = OfficeLayout(tuple(h.box() for h in halls), tuple(rooms), connecting)
+    return semantic, layout
 
 
 def _start_heading(path: np.ndarray) -> float:
@@ -665,15 +761,24 @@ def generate(seed: int, cfg: OfficeConfig | None = None) -> World:
             ``cfg.min_start_goal_path_cells`` apart (the config asks for a path longer
             than its map can hold).
     """
+    return generate_with_layout(seed, cfg)[0]
+
+
+def generate_with_layout(seed: int, cfg: OfficeConfig | None = None) -> tuple[World, OfficeLayout]:
+    """Return :func:`generate`'s world and the :class:`OfficeLayout` it was built from.
+
+    Same arguments, draws and errors as :func:`generate`.
+    """
     seed = check_seed(seed)
     cfg = _resolve(cfg)
     rng = np.random.default_rng(seed)
     # Draw order (part of the seed contract): hallways, connecting rooms, end rooms,
     # side rooms, tables, start and goal; all of it again for each new layout.
     for _ in range(_LAYOUT_ATTEMPTS):
-        semantic = _floorplan(rng, cfg)
-        if semantic is None:
+        drawn = _floorplan(rng, cfg)
+        if drawn is None:
             continue
+        semantic, layout = drawn
         occupancy = occupancy_from_semantic(semantic)
         found = _start_goal(rng, occupancy, cfg)
         if found is not None:
@@ -690,8 +795,7 @@ def generate(seed: int, cfg: OfficeConfig | None = None) -> World:
     start, goal, generator_start = place_start_and_goal(
         occupancy, start_cell, _start_heading(path), goal_cell, res, cfg.start_mode
     )
-
-    return World(
+    world = World(
         kind="office",
         seed=seed,
         occupancy=occupancy,
@@ -702,3 +806,4 @@ def generate(seed: int, cfg: OfficeConfig | None = None) -> World:
         generator_start=generator_start,
         params=cfg,
     )
+    return world, layout

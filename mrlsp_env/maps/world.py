@@ -23,6 +23,27 @@ UNKNOWN = -1
 FREE = 0
 OCCUPIED = 1
 
+GENERATOR_VERSIONS: dict[str, int] = {"office": 2, "maze": 1}
+"""Version of each world kind's generator: bumped whenever a seed's world changes.
+
+It is part of :meth:`World.fingerprint` and is stored with data sets, weights and
+policies made from the worlds, so that they cannot be mixed with worlds of another
+version without an error. History: office 2 (hallways may close loops, lines grow
+towards the farthest boundary first, the reference's spacing bands, connecting rooms at
+the open ends of parallel hallway pairs, start-goal pairs drawn uniformly); office 1 and
+maze 1, the first generators.
+"""
+
+
+def generator_version(kind: str) -> int:
+    """Return the generator version of world ``kind``; ``ValueError`` for an unknown kind."""
+    try:
+        return GENERATOR_VERSIONS[kind]
+    except KeyError:
+        raise ValueError(
+            f"world kind must be one of {tuple(GENERATOR_VERSIONS)}, got {kind!r}"
+        ) from None
+
 
 class Semantic(enum.IntEnum):
     """Semantic class of a cell of the true map."""
@@ -178,9 +199,10 @@ class World:
         return 0 <= row < rows and 0 <= col < cols
 
     def fingerprint(self) -> str:
-        """Return a SHA-256 digest of every array and field: equal worlds, equal digests."""
+        """Return a SHA-256 digest of every array and field and the generator version."""
         h = hashlib.sha256()
-        h.update(f"{self.kind}|{self.seed}|{self.resolution_m!r}|{self.shape}".encode())
+        version = GENERATOR_VERSIONS.get(self.kind)
+        h.update(f"{self.kind}|v{version}|{self.seed}|{self.resolution_m!r}|{self.shape}".encode())
         for pose in (self.start, self.goal, self.generator_start):
             h.update(repr((pose.x, pose.y, pose.yaw)).encode())
         for array in (self.occupancy, self.semantic, self.guide_path):

@@ -1,0 +1,345 @@
+"""Measure the generated worlds, beside the reference generators' figures.
+
+Run::
+
+    python -m benchmarks.world_stats                       # office and maze, seeds 2000-2099
+    python -m benchmarks.world_stats --worlds office --seeds 1000-1099 --out /tmp/stats
+
+It writes ``worlds.md`` and ``worlds.json`` to ``--out`` (default
+``benchmarks/results/``), with the command, the commit and the machine. Every statistic
+is a mean over the maps with its standard deviation and a 95% confidence interval of the
+mean; loop counts also give the share of maps with none. Paths are 8-connected shortest
+paths on the true map, in cells (side step 1, diagonal ``sqrt(2)``).
+
+What is measured (office; the maze has the ones that apply to it):
+
+- ``free_fraction``: free cells (hallway, room, door) over all cells.
+- ``hallways``, ``hallway_length_cells`` (summed centreline cells) and
+  ``hallway_intersections`` (pairs of centrelines that cross or touch), from the
+  generator's :class:`~mrlsp_env.maps.office.OfficeLayout`.
+- ``hallway_loops``: holes of the hallway cells alone (8-connected pieces of the rest,
+  less the one outside), the reference's ``count_loops_in_hallways``.
+- ``free_space_loops``: holes of the free space with tables counted as free.
+- ``rooms``, ``connecting_rooms`` (rooms with doors onto two hallways), ``doors_per_room``
+  and ``tables`` (with ``tables_per_room``), counted on the semantic grid.
+- ``start_in_room`` / ``start_in_hallway`` / ``start_in_door`` (and the same for the goal):
+  where the generator's start and the goal lie.
+- ``start_goal_path_cells`` (generator start to goal) and ``midpoint_goal_path_cells``
+  (the robots' start, the midpoint of that path, to the goal).
+- ``generation_ms``: seconds per world, generation only.
+
+The reference figures (:data:`REFERENCE`) are quoted, not computed here: they were
+measured the same way on the authors' generators, run as published.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mrlsp_env import __version__, grid
+from mrlsp_env.io import atomic_write_json, atomic_write_text
+from mrlsp_env.maps import WORLD_KINDS, maze, office
+from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.maps.world import FREE, Semantic, World
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+REFERENCE_SOURCE = (
+    "RAIL-group/RAIL-group-software, modules/environments/environments/{generator}, run as"
+    " published on seeds 2000-2099 (100 maps), measured the same way (issue 14)"
+)
+REFERENCE: dict[str, dict[str, Any]] = {
+    "office": {
+        "generator": "office2.py",
+        "figures": {
+            "free_fraction": 0.300,
+            "hallways": 5.0,
+            "hallway_length_cells": 1218.0,
+            "hallway_intersections": 4.78,
+            "hallway_loops": 0.79,
+            "hallway_loops_share_none": 0.43,
+            "free_space_loops": 1.84,
+            "free_space_loops_share_none": 0.23,
+            "rooms": 57.2,
+            "connecting_rooms": 1.04,
+            "doors_per_room": 1.02,
+            "tables": 87.5,
+            "tables_per_room": 1.53,
+            "start_goal_in_room": 0.73,
+            "start_goal_in_hallway": 0.26,
+            "midpoint_goal_path_cells": 150.0,
+            "midpoint_goal_path_cells_ci95": 5.0,
+        },
+    },
+    "maze": {
+        "generator": "maze.py",
+        "figures": {
+            "free_fraction": 0.542,
+            "midpoint_goal_path_cells": 74.9,
+            "midpoint_goal_path_cells_ci95": 3.9,
+        },
+    },
+}
+"""Figures of the reference generators (issue 14's table), quoted with their provenance."""
+
+_ORDER = {
+    "office": (
+        "free_fraction",
+        "hallways",
+        "hallway_length_cells",
+        "hallway_intersections",
+        "hallway_loops",
+        "free_space_loops",
+        "rooms",
+        "connecting_rooms",
+        "doors_per_room",
+        "tables",
+        "tables_per_room",
+        "start_goal_in_room",
+        "start_goal_in_hallway",
+        "start_goal_in_door",
+        "start_goal_path_cells",
+        "midpoint_goal_path_cells",
+        "generation_ms",
+    ),
+    "maze": (
+        "free_fraction",
+        "free_space_loops",
+        "start_goal_path_cells",
+        "midpoint_goal_path_cells",
+        "generation_ms",
+    ),
+}
+_LOOPS = ("hallway_loops", "free_space_loops")
+
+
+def holes(mask: np.ndarray) -> int:
+    """Number of holes in ``mask``: 8-connected pieces of the rest not joined to the outside.
+
+    The grid is padded with a ring of "rest" first, so everything touching the edge is
+    the outside piece.
+    """
+    rest = np.pad(~mask.astype(bool), 1, constant_values=True)
+    _, count = grid.connected_components(rest, connectivity=8)
+    return int(count) - 1
+
+
+def _touch(a: Sequence[int], b: Sequence[int]) -> bool:
+    """Whether two inclusive boxes touch or overlap (8-connected)."""
+    return max(0, a[0] - b[1], b[0] - a[1]) <= 1 and max(0, a[2] - b[3], b[2] - a[3]) <= 1
+
+
+def _doors_per_room(semantic: np.ndarray) -> tuple[int, int, float]:
+    """``(rooms, rooms with 2+ doors, doors per room)`` from the semantic grid."""
+    room_labels, rooms = grid.connected_components(semantic == Semantic.ROOM, connectivity=4)
+    door_labels, _ = grid.connected_components(semantic == Semantic.DOOR, connectivity=4)
+    pairs: set[tuple[int, int]] = set()
+    # A door cell's 4-neighbours that are room cells name the rooms it opens into.
+    for d_row, d_col in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        shifted = np.roll(room_labels, (-d_row, -d_col), axis=(0, 1))
+        both = (door_labels > 0) & (shifted > 0)
+        pairs.update(zip(door_labels[both].tolist(), shifted[both].tolist(), strict=True))
+    per_room = np.zeros(int(rooms) + 1, dtype=np.int64)
+    for _, room in pairs:
+        per_room[room] += 1
+    rooms = int(rooms)
+    connecting = int((per_room[1:] >= 2).sum())
+    return rooms, connecting, (float(per_room[1:].sum()) / rooms if rooms else 0.0)
+
+
+def _path_cells(world: World) -> tuple[float, float]:
+    """``(generator start to goal, start to goal)`` shortest-path lengths [cells]."""
+    dist = grid.distance_field(world.occupancy == FREE, [world.goal_cell])
+    gen = world.cell_of(world.generator_start)
+    return float(dist[gen]), float(dist[world.start_cell])
+
+
+def measure(world: World, layout: office.OfficeLayout | None = None) -> dict[str, float]:
+    """Return the statistics of one world (module docstring); ``layout`` for an office."""
+    sem = world.semantic
+    free = world.occupancy == FREE
+    out: dict[str, float] = {"free_fraction": float(free.mean())}
+    out["start_goal_path_cells"], out["midpoint_goal_path_cells"] = _path_cells(world)
+    out["free_space_loops"] = float(holes(free | (sem == Semantic.CLUTTER)))
+    if world.kind != "office":
+        return out
+    if layout is None:
+        raise ValueError("measure: an office needs its layout (office.generate_with_layout)")
+    lines = layout.hallways
+    out["hallways"] = float(len(lines))
+    out["hallway_length_cells"] = float(sum(r1 - r0 + c1 - c0 + 1 for r0, r1, c0, c1 in lines))
+    out["hallway_intersections"] = float(
+        sum(_touch(a, b) for i, a in enumerate(lines) for b in lines[i + 1 :])
+    )
+    out["hallway_loops"] = float(holes(sem == Semantic.HALLWAY))
+    rooms, connecting, doors = _doors_per_room(sem)
+    _, tables = grid.connected_components(sem == Semantic.CLUTTER, connectivity=8)
+    out.update(
+        rooms=float(rooms),
+        connecting_rooms=float(connecting),
+        doors_per_room=doors,
+        tables=float(tables),
+        tables_per_room=float(tables) / rooms if rooms else 0.0,
+    )
+    places = [sem[world.cell_of(world.generator_start)], sem[world.goal_cell]]
+    for name, cls in (
+        ("room", Semantic.ROOM),
+        ("hallway", Semantic.HALLWAY),
+        ("door", Semantic.DOOR),
+    ):
+        out[f"start_goal_in_{name}"] = sum(p == cls for p in places) / len(places)
+    return out
+
+
+def _summary(values: Sequence[float]) -> dict[str, float]:
+    arr = np.asarray(values, dtype=np.float64)
+    sd = float(arr.std(ddof=1)) if arr.size > 1 else 0.0
+    return {
+        "mean": float(arr.mean()),
+        "sd": sd,
+        "ci95": 1.96 * sd / math.sqrt(arr.size),
+        "min": float(arr.min()),
+        "max": float(arr.max()),
+        "share_none": float((arr == 0).mean()),
+    }
+
+
+def measure_worlds(kind: str, seeds: Sequence[int]) -> dict[str, Any]:
+    """Generate ``kind`` at full size for each seed and summarise every statistic."""
+    if kind not in WORLD_KINDS:
+        raise ValueError(f"world kind must be one of {WORLD_KINDS}, got {kind!r}")
+    rows: list[dict[str, float]] = []
+    for seed in seeds:
+        t0 = time.perf_counter()
+        if kind == "office":
+            world, layout = office.generate_with_layout(seed)
+        else:
+            world, layout = maze.generate(seed), None
+        elapsed = time.perf_counter() - t0
+        row = measure(world, layout)
+        row["generation_ms"] = 1e3 * elapsed
+        rows.append(row)
+    return {
+        "seeds": [int(seeds[0]), int(seeds[-1])],
+        "maps": len(rows),
+        "stats": {name: _summary([r[name] for r in rows]) for name in _ORDER[kind]},
+        "per_map": [{"seed": int(s), **r} for s, r in zip(seeds, rows, strict=True)],
+    }
+
+
+def _git_commit() -> str:
+    root = Path(__file__).resolve().parents[1]
+    try:
+        run = lambda *a: subprocess.run(  # noqa: E731
+            a, cwd=root, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        commit = run("git", "rev-parse", "--short", "HEAD")
+        dirty = run("git", "status", "--porcelain", "--untracked-files=no")
+        return commit + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _fmt(value: float) -> str:
+    if abs(value) >= 100:
+        return f"{value:.0f}"
+    if abs(value) >= 10:
+        return f"{value:.1f}"
+    return f"{value:.3f}" if abs(value) < 1 else f"{value:.2f}"
+
+
+def _markdown(result: dict[str, Any]) -> str:
+    lines = [
+        "# Generated worlds, measured",
+        "",
+        f"Command: `{result['command']}`  ",
+        f"Commit: `{result['commit']}`, date {result['date']}  ",
+        f"Machine: {result['machine']}",
+        "",
+        "Means over the maps, with the standard deviation, the 95% confidence interval of the"
+        " mean, the range, and for loop counts the share of maps with none. Paths are"
+        " 8-connected shortest paths on the true map, in cells. What each row counts:"
+        " `python -m benchmarks.world_stats --help` and the module docstring.",
+    ]
+    for kind, res in result["worlds"].items():
+        ref = REFERENCE[kind]
+        figures = ref["figures"]
+        lines += [
+            "",
+            f"## {kind} (seeds {res['seeds'][0]}-{res['seeds'][1]}, {res['maps']} maps)",
+            "",
+            "| statistic | mean | sd | 95% CI | min | max | maps with none |"
+            f" reference {ref['generator']} |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for name, s in res["stats"].items():
+            none = f"{100 * s['share_none']:.0f}%" if name in _LOOPS else ""
+            quoted = figures.get(name)
+            ref_cell = "" if quoted is None else _fmt(quoted)
+            if name in _LOOPS and f"{name}_share_none" in figures:
+                ref_cell += f" ({100 * figures[f'{name}_share_none']:.0f}% none)"
+            if f"{name}_ci95" in figures:
+                ref_cell += f" +- {_fmt(figures[f'{name}_ci95'])}"
+            if name == "start_goal_in_room" and "start_goal_in_room" in figures:
+                ref_cell = _fmt(figures["start_goal_in_room"])
+            lines.append(
+                f"| {name} | {_fmt(s['mean'])} | {_fmt(s['sd'])} | +- {_fmt(s['ci95'])} |"
+                f" {_fmt(s['min'])} | {_fmt(s['max'])} | {none} | {ref_cell} |"
+            )
+        lines += ["", f"Reference: {REFERENCE_SOURCE.format(generator=ref['generator'])}."]
+    lines += [
+        "",
+        "The paper's known-map maze mean (130.55 cells) cannot come from maps like these: the"
+        " reference maze generator's own midpoint-to-goal mean is about 75 cells, and no unit"
+        " or resolution factor explains both it and the office figure. The leaderboard's"
+        " paper ratios for the maze rest on that number.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Measure the worlds and write ``worlds.md`` and ``worlds.json``; returns the exit code."""
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.world_stats", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument(
+        "--worlds", nargs="+", choices=WORLD_KINDS, default=list(WORLD_KINDS), help="worlds"
+    )
+    parser.add_argument(
+        "--seeds", type=parse_seeds, default=list(range(2000, 2100)), help="e.g. 2000-2099"
+    )
+    parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    args = parser.parse_args(argv)
+    result = {
+        "command": "python -m benchmarks.world_stats"
+        + "".join(f" {a}" for a in (sys.argv[1:] if argv is None else argv)),
+        "commit": _git_commit(),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs,"
+        f" Python {platform.python_version()}, numpy {np.__version__}, mrlsp-env {__version__}",
+        "reference": {
+            kind: {"source": REFERENCE_SOURCE.format(generator=ref["generator"]), **ref}
+            for kind, ref in REFERENCE.items()
+        },
+        "worlds": {kind: measure_worlds(kind, args.seeds) for kind in args.worlds},
+    }
+    atomic_write_json(args.out / "worlds.json", result)
+    atomic_write_text(args.out / "worlds.md", _markdown(result))
+    sys.stdout.write(_markdown(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
