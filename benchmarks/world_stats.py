@@ -15,8 +15,10 @@ What is measured (office; the maze has the ones that apply to it):
 
 - ``free_fraction``: free cells (hallway, room, door) over all cells.
 - ``hallways``, ``hallway_length_cells`` (summed centreline cells) and
-  ``hallway_intersections`` (pairs of centrelines that cross or touch), from the
-  generator's :class:`~mrlsp_env.maps.office.OfficeLayout`.
+  ``hallway_intersections`` (pairs of hallways whose floors cross or meet, which
+  includes a line that ends a few cells short of another), from the generator's
+  :class:`~mrlsp_env.maps.office.OfficeLayout`. On a connected network, hallway loops
+  = intersections - hallways + 1.
 - ``hallway_loops``: holes of the hallway cells alone (8-connected pieces of the rest,
   less the one outside), the reference's ``count_loops_in_hallways``.
 - ``free_space_loops``: holes of the free space with tables counted as free.
@@ -136,9 +138,14 @@ def holes(mask: np.ndarray) -> int:
     return int(count) - 1
 
 
-def _touch(a: Sequence[int], b: Sequence[int]) -> bool:
-    """Whether two inclusive boxes touch or overlap (8-connected)."""
-    return max(0, a[0] - b[1], b[0] - a[1]) <= 1 and max(0, a[2] - b[3], b[2] - a[3]) <= 1
+def floors_meet(a: Sequence[int], b: Sequence[int], width: int) -> bool:
+    """Whether two hallways' floors touch or overlap (8-connected).
+
+    ``a`` and ``b`` are inclusive ``(row0, row1, col0, col1)`` centreline boxes; each floor
+    is its centreline dilated by ``width // 2`` cells.
+    """
+    gap = max(0, a[0] - b[1], b[0] - a[1], a[2] - b[3], b[2] - a[3])
+    return gap <= 2 * (width // 2) + 1
 
 
 def _doors_per_room(semantic: np.ndarray) -> tuple[int, int, float]:
@@ -180,8 +187,9 @@ def measure(world: World, layout: office.OfficeLayout | None = None) -> dict[str
     lines = layout.hallways
     out["hallways"] = float(len(lines))
     out["hallway_length_cells"] = float(sum(r1 - r0 + c1 - c0 + 1 for r0, r1, c0, c1 in lines))
+    width = world.params.hallway_width_cells
     out["hallway_intersections"] = float(
-        sum(_touch(a, b) for i, a in enumerate(lines) for b in lines[i + 1 :])
+        sum(floors_meet(a, b, width) for i, a in enumerate(lines) for b in lines[i + 1 :])
     )
     out["hallway_loops"] = float(holes(sem == Semantic.HALLWAY))
     rooms, connecting, doors = _doors_per_room(sem)

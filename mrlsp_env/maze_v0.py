@@ -8,9 +8,9 @@ Description:
     ``maze_v0.env()`` the AEC version.
 """
 
-from mrlsp_env.envs.card import SHARED_CARD, env_module
+from mrlsp_env.envs.card import SHARED_CARD, VERSION_HISTORY, env_module
 
-__doc__ += SHARED_CARD  # noqa: A001 - the shared sections complete this env card
+__doc__ += SHARED_CARD + VERSION_HISTORY["maze"]  # noqa: A001 - the shared sections complete this env card
 
 parallel_env, raw_env, env = env_module(__name__, "maze")
 

@@ -257,6 +257,27 @@ def test_checkpoint_refuses_another_architecture(tmp_path):
         checkpoint.load_checkpoint(wrong)
 
 
+def test_checkpoint_refuses_weights_of_another_world_version(tmp_path, monkeypatch):
+    from mrlsp_env import maps
+
+    _, path = _saved(tmp_path)
+    payload = torch.load(path, weights_only=True)
+    assert payload["world_version"] == maps.generator_version("office")
+    # A file written before versions were recorded counts as version 1.
+    del payload["world_version"]
+    old = tmp_path / "old.pt"
+    torch.save(payload, old)
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 2)
+    with pytest.raises(checkpoint.CheckpointError, match="generator version 1.*version 2"):
+        checkpoint.load_checkpoint(old)
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 1)
+    checkpoint.load_checkpoint(old)
+    # And a file of this version is refused once the generator moves on.
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 5)
+    with pytest.raises(checkpoint.CheckpointError, match="retrain"):
+        checkpoint.load_checkpoint(path)
+
+
 # ---- training helpers ---------------------------------------------------------------
 
 
@@ -298,6 +319,25 @@ def test_generator_refuses_test_seeds_and_other_settings(tmp_path):
         generate.generate(other, [1001], tmp_path, workers=0, progress=False)
     assert (tmp_path / "manifest.json").read_bytes() == before
     assert not generate.shard_path(tmp_path, 1001).exists()
+
+
+def test_data_of_another_world_version_is_refused(tmp_path, monkeypatch):
+    from mrlsp_env import maps
+
+    small = generate.GenerateSettings(world="office", small=True, max_cycles=60)
+    generate.generate(small, [1000], tmp_path, workers=0, progress=False)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["settings"]["world_version"] == maps.generator_version("office")
+    assert len(generate.load_shards(tmp_path)["seed"]) > 0
+    # The generator moves on: loading, training and resuming all refuse the old data.
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 99)
+    with pytest.raises(ValueError, match="generator version .* regenerate"):
+        generate.load_shards(tmp_path)
+    with pytest.raises(ValueError, match="generator version"):
+        train.train(tmp_path, tmp_path / "net.pt", train.TrainSettings(epochs=1), False)
+    with pytest.raises(ValueError, match="generator version"):
+        generate.generate(small, [1001], tmp_path, workers=0, progress=False)
+    assert not (tmp_path / "net.pt").exists()
 
 
 # ---- shipped weights ----------------------------------------------------------------

@@ -144,11 +144,95 @@ def test_hallways_are_exactly_the_configured_width(size, seed):
     assert not ndi.binary_erosion(hall, structure=square(width + 1)).any()
 
 
+@cache
+def layout(size: str, seed: int) -> office.OfficeLayout:
+    found, drawn = office.generate_with_layout(seed, CONFIGS[size])
+    assert found == world(size, seed), "generate_with_layout gives generate's world"
+    return drawn
+
+
+def lines_mask(shape: tuple[int, int], lines) -> np.ndarray:
+    mask = np.zeros(shape, dtype=bool)
+    for r0, r1, c0, c1 in lines:
+        mask[r0 : r1 + 1, c0 : c1 + 1] = True
+    return mask
+
+
 @pytest.mark.parametrize(("size", "seed"), CASES)
-def test_hallways_form_one_tree(size, seed):
-    hall = world(size, seed).semantic == Semantic.HALLWAY
-    assert grid.connected_components(hall, connectivity=8)[1] == 1
-    assert holes(~hall) == 0
+def test_hallways_are_the_dilated_lines_of_one_network(size, seed):
+    w, cfg, lines = world(size, seed), CONFIGS[size], layout(size, seed).hallways
+    assert 1 <= len(lines) <= cfg.max_hallways
+    centre = lines_mask(w.shape, lines)
+    half = cfg.hallway_width_cells // 2
+    np.testing.assert_array_equal(
+        w.semantic == Semantic.HALLWAY, ndi.binary_dilation(centre, structure=square(2 * half + 1))
+    )
+    # The reference's rule: all lines together are one 8-connected set ...
+    assert ndi.label(centre, structure=EIGHT)[1] == 1
+    # ... and each line touched the network accepted before it.
+    for k in range(1, len(lines)):
+        assert ndi.label(lines_mask(w.shape, lines[: k + 1]), structure=EIGHT)[1] == 1
+
+
+@pytest.mark.parametrize(("size", "seed"), CASES)
+def test_hallway_lines_follow_the_reference_rules(size, seed):
+    cfg, lines = CONFIGS[size], layout(size, seed).hallways
+    spacing, low = cfg.min_hallway_spacing_cells, cfg.boundary_margin_cells + 1
+    ends = {True: cfg.cols - low, False: cfg.rows - low}  # last cell along, per axis
+    parsed = []
+    for r0, r1, c0, c1 in lines:
+        horizontal = r0 == r1
+        assert horizontal or c0 == c1, "one-cell straight lines"
+        fixed, lo, hi = (r0, c0, c1) if horizontal else (c0, r0, r1)
+        assert low <= fixed < (cfg.rows if horizontal else cfg.cols) - low
+        # Grown from an interior point to the margin: one end is at the margin.
+        assert lo == low or hi == ends[horizontal]
+        parsed.append((horizontal, fixed, lo, hi))
+    for i, (h_i, f_i, lo_i, hi_i) in enumerate(parsed):
+        start = hi_i if lo_i == low else lo_i  # the random point (ambiguous at full span)
+        for h_j, f_j, _, _ in parsed[i + 1 :]:
+            if h_j == h_i:
+                assert abs(f_j - f_i) > spacing, "parallel lines keep out of the band"
+            elif not (lo_i == low and hi_i == ends[h_i]):
+                # Perpendicular lines keep out of the band behind a line's start.
+                behind = (
+                    range(start + 1, start + spacing)
+                    if lo_i == low
+                    else range(start - spacing, start)
+                )
+                assert f_j not in behind
+
+
+@pytest.mark.parametrize(("size", "seed"), CASES)
+def test_loops_are_hallway_loops_plus_connecting_rooms(size, seed):
+    w, found, drawn = world(size, seed), rooms(size, seed), layout(size, seed)
+    hall = w.semantic == Semantic.HALLWAY
+    # Tables are islands that would each count as a loop; fill them in first.
+    structural = (w.occupancy == OCCUPIED) & (w.semantic != Semantic.CLUTTER)
+    connecting = int((found.doors_per_room[1:] == 2).sum())
+    assert connecting == drawn.connecting_rooms
+    assert holes(structural) == holes(~hall) + connecting
+
+
+def test_some_worlds_have_loops_and_connecting_rooms():
+    for size, seeds in (("small", SMALL_SEEDS), ("full", FULL_SEEDS)):
+        loops = [holes(world(size, s).semantic != Semantic.HALLWAY) for s in seeds]
+        assert sum(n > 0 for n in loops) >= 2, (size, loops)
+    connecting = [layout("full", s).connecting_rooms for s in FULL_SEEDS]
+    assert sum(n > 0 for n in connecting) >= 2, connecting
+
+
+def test_training_maps_match_the_reference_statistics():
+    # Regression guard on training maps 1000-1099 (the acceptance bands of issue 14 are
+    # measured on the test maps by benchmarks.world_stats; these bands are looser).
+    from benchmarks.world_stats import measure_worlds
+
+    stats = measure_worlds("office", range(1000, 1100))["stats"]
+    assert 0.6 <= stats["hallway_loops"]["mean"] <= 1.0
+    assert 1.3 <= stats["free_space_loops"]["mean"] <= 2.3
+    assert 0.29 <= stats["free_fraction"]["mean"] <= 0.31
+    assert 4.5 <= stats["hallway_intersections"]["mean"] <= 5.1
+    assert 135 <= stats["midpoint_goal_path_cells"]["mean"] <= 165
 
 
 @pytest.mark.parametrize(("size", "seed"), CASES)
@@ -232,20 +316,6 @@ def test_walls_are_classified_by_what_they_face(size, seed):
     assert not (near_hall & (sem == Semantic.CLUTTER)).any()
 
 
-@pytest.mark.parametrize(("size", "seed"), CASES)
-def test_loops_come_only_from_connecting_rooms(size, seed):
-    w, found = world(size, seed), rooms(size, seed)
-    # Tables are islands that would each count as a loop; fill them in first.
-    structural = (w.occupancy == OCCUPIED) & (w.semantic != Semantic.CLUTTER)
-    assert holes(structural) == int((found.doors_per_room[1:] == 2).sum())
-
-
-def test_some_worlds_have_connecting_rooms():
-    for size, seeds in (("small", SMALL_SEEDS), ("full", FULL_SEEDS)):
-        loops = [int((rooms(size, s).doors_per_room[1:] == 2).sum()) for s in seeds]
-        assert sum(n > 0 for n in loops) >= 2, (size, loops)
-
-
 # --- Determinism and start modes ------------------------------------------------------
 
 
@@ -254,6 +324,17 @@ def test_same_seed_same_world():
         again = office.generate(seed, CONFIGS[size])
         assert again == world(size, seed)
         assert again.fingerprint() == world(size, seed).fingerprint()
+
+
+def test_fingerprint_names_the_generator_version(monkeypatch):
+    from mrlsp_env import maps
+
+    w = world("small", 3)
+    before = w.fingerprint()
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", maps.GENERATOR_VERSIONS["office"] + 1)
+    assert w.fingerprint() != before
+    with pytest.raises(ValueError, match="world kind"):
+        maps.generator_version("castle")
 
 
 def test_different_seeds_different_worlds():
@@ -361,12 +442,17 @@ def test_unreachable_path_length_is_reported():
         office.generate(0, cfg)
 
 
-def test_office_without_loops_or_tables():
+def test_office_without_connecting_rooms_or_tables():
     cfg = dataclasses.replace(SMALL, max_connecting_rooms_per_pair=0, max_tables_per_room=0)
-    for seed in range(10):
-        w = office.generate(seed, cfg)
-        assert not (w.semantic == Semantic.CLUTTER).any()
-        assert holes(w.occupancy == OCCUPIED) == 0
+    full = dataclasses.replace(FULL, max_connecting_rooms_per_pair=0)
+    for seed, c in [(s, cfg) for s in range(10)] + [(1001, full), (1002, full)]:
+        w, drawn = office.generate_with_layout(seed, c)
+        assert drawn.connecting_rooms == 0
+        if c is cfg:
+            assert not (w.semantic == Semantic.CLUTTER).any()
+        # The only loops left are those of the hallways.
+        structural = (w.occupancy == OCCUPIED) & (w.semantic != Semantic.CLUTTER)
+        assert holes(structural) == holes(w.semantic != Semantic.HALLWAY)
 
 
 def test_unreachable_pockets_are_filled():

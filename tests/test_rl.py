@@ -466,6 +466,22 @@ def test_policy_file_round_trip_and_tampering(tmp_path):
         load_policy(tmp_path / "missing.pt")
 
 
+def test_policy_of_another_world_version_is_refused(tmp_path, monkeypatch):
+    import torch
+
+    from mrlsp_env import maps
+
+    view = RobotView(NO_PANO, 0.5, 17, None)
+    settings = PolicySettings(features_dim=32, net_arch=(16,))
+    policy = build_policy(view.observation_space, 17, settings)
+    path = save_policy(tmp_path / "p.pt", policy, NO_PANO, settings, 17, "office", {})
+    assert torch.load(path, weights_only=True)["world_version"] == maps.generator_version("office")
+    load_policy(path)
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 99)
+    with pytest.raises(CheckpointError, match="office worlds of generator version .* retrain"):
+        load_policy(path)
+
+
 @pytest.mark.parametrize("world", ["office", "maze"])
 def test_shipped_policy_loads_and_acts_legally(world):
     assert (WEIGHTS_DIR / f"{world}.pt").exists()

@@ -34,7 +34,7 @@ import torch
 from agents.learning._progress import progress_bar
 from agents.learning.checkpoint import save_checkpoint
 from agents.learning.estimator import images_to_tensor
-from agents.learning.generate import MANIFEST_FILE, load_shards
+from agents.learning.generate import MANIFEST_FILE, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
 
@@ -213,6 +213,7 @@ def train(
     data_dir = Path(data_dir)
     manifest = json.loads((data_dir / MANIFEST_FILE).read_text(encoding="utf-8"))
     data_settings = manifest["settings"]
+    check_world_version(data_dir / MANIFEST_FILE, data_settings)
     world = data_settings["world"]
     resolution = _resolution_m(data_settings)
     seeds = sorted(int(s) for s in manifest["maps"])

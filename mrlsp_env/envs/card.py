@@ -78,9 +78,31 @@ Arguments:
     world explicitly. Start rule: every robot starts at the midpoint of the known-map
     shortest path from the generator's start to the goal (ref).
 
-Version History:
-    * v0: first release.
 """
+
+VERSION_HISTORY = {
+    "office": """
+Version History:
+    No release has been made, so the environment keeps its name ``office_v0``; what a
+    seed's world looks like is versioned by ``mrlsp_env.maps.GENERATOR_VERSIONS``
+    (part of every world fingerprint, and stored with data sets, weights and policies,
+    which refuse worlds of another version).
+
+    * v0, office generator 2: the floorplans follow the reference generator "office2"
+      more closely. Hallways may cross several others and so close loops (the old rule
+      kept them a tree), lines grow towards the farthest boundary first, parallel lines
+      are kept out of the reference's spacing bands, connecting rooms sit at the open
+      ends of parallel hallway pairs crossed by a common hallway, and start-goal pairs
+      are drawn uniformly among those far enough apart. Every seed's world changed; the
+      office estimator and RL policy were retrained on the new maps.
+    * v0, office generator 1: first release.
+""",
+    "maze": """
+Version History:
+    * v0, maze generator 1: first release.
+""",
+}
+"""The env cards' last section, per world kind."""
 
 
 class _CallableModule(types.ModuleType):

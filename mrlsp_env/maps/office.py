@@ -1,23 +1,30 @@
-"""Office floorplan: straight hallways lined with rooms, connecting rooms that make loops.
+"""Office floorplan: straight hallways that may close loops, lined with rooms.
 
 This is the office world of DESIGN.md section 3, after the reference generator "office2"
 of Khanal and Stein (ICRA 2023), itself after Stein et al. (LSP, CoRL 2018) (ref). The
 default is a 500 x 300 grid of 0.5 m cells (250 m x 150 m). The generator works in five
 stages, all driven by one ``numpy`` generator seeded with ``seed``:
 
-1. Hallway network. Up to ``max_hallways`` straight one-cell lines, each grown from a
-   random interior point (inside the boundary margin) in a random axis direction up to
-   the boundary margin. A candidate is accepted only if it crosses exactly one accepted
-   line and keeps more than ``min_hallway_spacing_cells`` (Chebyshev) from every line it
-   does not cross. So the network stays connected, parallel hallways that run side by
-   side are more than the spacing apart, no hallway ends just short of another, and the
-   hallways alone form a tree (the reference redraws its lines until the inflated
-   hallways hold no loop; rejecting one candidate at a time is the same rule, cheaper).
-   The lines are then dilated to ``hallway_width_cells`` (:attr:`Semantic.HALLWAY`).
-2. Connecting rooms. Between two parallel hallways whose centrelines are
-   ``connecting_distance_min_cells`` to ``connecting_distance_max_cells`` apart, up to
-   ``max_connecting_rooms_per_pair`` rooms fill the gap, with one door onto each
-   hallway. They are the loops of the floorplan.
+1. Hallway network (as the reference's ``generate_random_lines``). Up to
+   ``max_hallways`` straight one-cell lines. Each try draws a random interior point
+   (more than ``boundary_margin_cells`` from every edge) and grows a line from it to
+   the boundary margin, trying the four
+   axis directions from the farthest boundary to the nearest. A direction is skipped
+   when its line would run in a barred row (horizontal) or column (vertical), and is
+   accepted when its line touches an accepted line (8-connected), so that all lines
+   stay one connected network; a line may cross several others, so hallways can close
+   loops. An accepted line bars the ``min_hallway_spacing_cells`` rows (or columns) on
+   either side of it to parallel lines, and a band of as many cells behind its start
+   to perpendicular ones. The lines are then dilated to ``hallway_width_cells``
+   (:attr:`Semantic.HALLWAY`).
+2. Connecting rooms (the reference's "special rooms"). Two parallel hallways whose
+   centrelines are ``connecting_distance_min_cells`` to ``connecting_distance_max_cells``
+   apart, both crossed by a third hallway, are walked along from that crossing on each
+   side. Where the walk reaches the end of one of the two before meeting another
+   hallway across the gap, and more than a room's length from the crossing, a room of
+   ``room_length_max_cells`` fills the gap at that end, with a door onto each hallway at
+   opposite corners (at most ``max_connecting_rooms_per_pair`` per crossing). With the
+   hallway loops, they are the loops of the floorplan.
 3. Rooms. An end room caps each end of every hallway where it fits, its door centred
    on the hallway's end (as the reference). Then rooms of depth ``room_depth_cells`` and
    random length line both sides of every hallway, one wall away from it; neighbours
@@ -32,9 +39,15 @@ stages, all driven by one ``numpy`` generator seeded with ``seed``:
    :attr:`Semantic.HALLWAY_WALL`, those adjacent only to room cells
    :attr:`Semantic.ROOM_WALL`; the rest stays :attr:`Semantic.OUTSIDE`. Free space is
    one 8-connected component by construction; any pocket that is not (none is known) is
-   filled. Start and goal are two free cells, preferably ``start_goal_clearance_cells``
-   from obstacles, at least ``min_start_goal_path_cells`` apart by shortest path; the
-   start rule of ``start_mode`` then places the robots.
+   filled. Start and goal: pairs of free cells are drawn uniformly and the first pair at
+   least ``min_start_goal_path_cells`` apart by shortest path is kept (rejection
+   sampling, as the reference). Unlike the reference, both cells are drawn from cells
+   farther than ``start_goal_clearance_cells`` (2) from every obstacle, so that robots
+   never start against a wall. The start rule of ``start_mode`` then places the robots.
+
+How close the worlds come to the reference's: ``python -m benchmarks.world_stats``
+(``benchmarks/results/worlds.md``). Changes that alter the world of a seed bump
+:data:`~mrlsp_env.maps.world.GENERATOR_VERSIONS`.
 
 Example:
     >>> from mrlsp_env.maps import office
@@ -89,14 +102,16 @@ class OfficeConfig:
         resolution_m: Cell size [m].
         max_hallways: Most straight hallways in the network (fewer when candidates
             keep being rejected).
-        hallway_tries: Candidate hallway lines drawn before the network is final.
-        boundary_margin_cells: Hallway centrelines stay this far inside the grid edge
-            [cells]; the margin holds the rooms of hallways near the edge. Must be at
-            least ``hallway_width_cells // 2 + wall_thickness_cells`` so that
-            hallways keep an outer wall.
-        min_hallway_spacing_cells: Hallway centrelines that do not cross are more than
-            this far apart (Chebyshev distance between the lines) [cells]. At least
-            ``hallway_width_cells``, so that hallways never merge.
+        hallway_tries: Random points drawn for hallway lines before the network is
+            final (the reference's ``max_iter``).
+        boundary_margin_cells: Hallway centrelines stay at least this far inside the
+            grid edge [cells]; the margin holds the rooms of hallways near the edge.
+            Must be at least ``hallway_width_cells // 2 + wall_thickness_cells`` so
+            that hallways keep an outer wall.
+        min_hallway_spacing_cells: An accepted line bars this many rows (or columns)
+            on either side of it to parallel lines, so parallel centrelines are more
+            than this far apart, and as many behind its start to perpendicular lines
+            [cells]. At least ``hallway_width_cells``, so that hallways never merge.
         hallway_width_cells: Width of every hallway [cells]; odd, since each hallway
             is a one-cell line dilated by the same amount on both sides.
         room_depth_cells: Depth of the rooms along hallways, from the hallway-facing
@@ -115,7 +130,8 @@ class OfficeConfig:
             least one cell deep.
         connecting_distance_max_cells: Greatest such distance [cells].
         max_connecting_rooms_per_pair: Most connecting rooms between one pair of
-            hallways; 0 gives an office without loops.
+            parallel hallways and one hallway crossing both (one on each side of it);
+            0 gives an office whose only loops are those of the hallways.
         max_tables_per_room: Tables tried per room; may be 0.
         table_sides_cells: Side lengths a table may have, drawn for each side
             independently [cells].
@@ -124,7 +140,8 @@ class OfficeConfig:
         min_start_goal_path_cells: Least shortest-path length from the generator's
             start to the goal, on the free cells [cells].
         start_goal_clearance_cells: Start and goal are drawn from free cells farther
-            than this from every obstacle when there are any [cells]; may be 0.
+            than this from every obstacle when there are any [cells]; may be 0 (the
+            reference's start and goal need no clearance).
         start_mode: ``"midpoint"`` (reference start rule, the default): robots start
             at the midpoint of the known-map shortest path from the generator's start
             to the goal, heading along it. ``"generator"``: robots start at the
@@ -772,8 +789,8 @@ def generate_with_layout(seed: int, cfg: OfficeConfig | None = None) -> tuple[Wo
     seed = check_seed(seed)
     cfg = _resolve(cfg)
     rng = np.random.default_rng(seed)
-    # Draw order (part of the seed contract): hallways, connecting rooms, end rooms,
-    # side rooms, tables, start and goal; all of it again for each new layout.
+    # Draw order (part of the seed contract): hallways, end rooms, side rooms, tables,
+    # start and goal; all of it again for each new layout. Connecting rooms draw none.
     for _ in range(_LAYOUT_ATTEMPTS):
         drawn = _floorplan(rng, cfg)
         if drawn is None:
