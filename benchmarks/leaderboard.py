@@ -336,6 +336,16 @@ def md_table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
     return lines
 
 
+MAZE_PAPER_NOTE = (
+    "Note: the paper's maze known-map mean (130.55 cells) is inconsistent with the"
+    " reference maze generator's maps: their midpoint-to-goal path averages about 75 cells"
+    " (74.9 over seeds 2000-2099, `benchmarks/results/worlds.md`), and no unit or"
+    " resolution factor explains both it and the office figure. The maze ratios above"
+    " rest on that number, so read them with care."
+)
+"""Printed under the maze's ratio table (issue 14)."""
+
+
 def markdown(
     cells: Mapping[tuple[str, str, int], CellStats],
     diffs: Sequence[PairedDiff],
@@ -377,6 +387,16 @@ def markdown(
         "Planner time per step, episodes per minute, command, commit and machine:"
         " `TIMING.md` and `run_info.json`.",
     ]
+    worlds_played = sorted({w for w, _, _ in cells})
+    if worlds_played:
+        # Folders written before versions were recorded hold generator-1 worlds.
+        versions = config.get("world_versions", {})
+        played = ", ".join(f"{w} generator {versions.get(w, 1)}" for w in worlds_played)
+        lines += [
+            "",
+            f"Worlds: {played} (`mrlsp_env.maps.GENERATOR_VERSIONS`); every record of a"
+            " world comes from that one generator version.",
+        ]
     worlds = sorted({w for w, _, _ in cells})
     for world in worlds:
         planners = sorted({p for w, p, _ in cells if w == world})
@@ -421,6 +441,8 @@ def markdown(
             header,
             ([p, *(_ratio_text(cells, world, p, r) for r in robots)] for p in planners),
         )
+        if world == "maze":
+            lines += ["", MAZE_PAPER_NOTE]
         lines += ["", "### Paper: mean cost [grid cells]", ""]
         lines += md_table(
             header, ([p, *(fmt(paper_cost(world, p, r)) for r in robots)] for p in planners)

@@ -50,7 +50,7 @@ from tqdm import tqdm
 from benchmarks.backends import BACKENDS, check_backend, map_unordered
 from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps import small_config
+from mrlsp_env.maps import generator_version, small_config
 from mrlsp_env.maps.__main__ import parse_seeds
 
 log = logging.getLogger("benchmarks.run")
@@ -349,7 +349,13 @@ def run_config(settings: Settings) -> dict[str, Any]:
         }
         for world in WORLDS
     }
-    return {"format": FORMAT_VERSION, "small_worlds": settings.small_worlds, "env": env}
+    return {
+        "format": FORMAT_VERSION,
+        "small_worlds": settings.small_worlds,
+        "env": env,
+        # Results on worlds of another generator version are never mixed in.
+        "world_versions": {world: generator_version(world) for world in WORLDS},
+    }
 
 
 def check_config(out: Path, config: Mapping[str, Any]) -> None:
@@ -362,6 +368,14 @@ def check_config(out: Path, config: Mapping[str, Any]) -> None:
     path = out / CONFIG_FILE
     if path.exists():
         stored = json.loads(path.read_text(encoding="utf-8"))
+        stored_versions = stored.get("world_versions", {w: 1 for w in stored.get("env", {})})
+        if stored_versions != config.get("world_versions", stored_versions):
+            raise ValueError(
+                f"{out} holds results played on worlds of generator versions "
+                f"{json.dumps(stored_versions, sort_keys=True)}, but this code generates "
+                f"{json.dumps(config['world_versions'], sort_keys=True)}; the worlds differ, "
+                "so use another --out (results of different worlds are never mixed)"
+            )
         if stored != json.loads(json.dumps(config)):
             raise ValueError(
                 f"{out} holds results of other settings:\n  stored {json.dumps(stored)}\n"
