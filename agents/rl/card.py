@@ -71,7 +71,7 @@ def _world_section(world: str, path: Path, leaderboard: Path) -> list[str]:
         f"- Command: `{meta.get('command')}`",
         f"- Budget: {meta.get('timesteps', 0):,} environment steps (robot slots), "
         f"{_fmt(meta.get('wall_minutes'))} min wall time on the 2-core development VM "
-        "(1 torch thread, 1 env worker, alongside the other world's training run).",
+        "(1 torch thread, 1 env worker; what else ran on the machine: notes below).",
         f"- Training maps: seeds {meta.get('train_seeds')}; team sizes "
         f"{meta.get('robots')} (one env copy each, parameter sharing); episodes cut at "
         f"{meta.get('max_cycles')} steps; shaping coefficient {meta.get('shaping_coef')}.",

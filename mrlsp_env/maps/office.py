@@ -510,41 +510,28 @@ def _connecting_rooms(semantic: np.ndarray, halls: list[_Hallway], cfg: OfficeCo
                 ):
                     pairs.append((distance, near, far, cross))
     pairs.sort(key=lambda p: p[0])  # stable: ties keep the hallways' order
-    near_door_across = lambda h: (h.fixed + half + 1, h.fixed + half + 1 + wall)  # noqa: E731
     rooms: list[Rect] = []
     for _, near, far, cross in pairs:
+        # Across the pair: the door in each inner wall and the hallway strip it opens onto.
+        near_door = (near.fixed + half + 1, near.fixed + half + 1 + wall)
+        near_out = (near.fixed + half, near.fixed + half + 1)
+        far_door = (far.fixed - half - wall, far.fixed - half)
+        far_out = (far.fixed - half, far.fixed - half + 1)
         placed = 0
         for step in (1, -1):
             if placed >= cfg.max_connecting_rooms_per_pair:
                 break
             # The walk starts at the crossing hallway's edge.
-            stop, open_end = _stretch_end(
-                semantic, near, far, cross.fixed + step * half, step, half
-            )
+            edge = cross.fixed + step * half
+            stop, open_end = _stretch_end(semantic, near, far, edge, step, half)
             if not open_end:
                 continue
             a0 = stop - length if step > 0 else stop + 1
             a1 = a0 + length
-            room = near.rect(a0, a1, near.fixed + half + 1 + wall, far.fixed - half - wall)
+            room = near.rect(a0, a1, near_door[1], far_door[0])
             doors = [
-                _corner_doors(
-                    near,
-                    a0,
-                    a1,
-                    near_door_across(near),
-                    (near.fixed + half, near.fixed + half + 1),
-                    cfg,
-                    False,
-                ),
-                _corner_doors(
-                    far,
-                    a0,
-                    a1,
-                    (far.fixed - half - wall, far.fixed - half),
-                    (far.fixed - half, far.fixed - half + 1),
-                    cfg,
-                    True,
-                ),
+                _corner_doors(near, a0, a1, near_door, near_out, cfg, False),
+                _corner_doors(far, a0, a1, far_door, far_out, cfg, True),
             ]
             if _place_room(semantic, room, doors, wall):
                 rooms.append(room)
