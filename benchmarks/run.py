@@ -48,6 +48,7 @@ from typing import Any
 from tqdm import tqdm
 
 from benchmarks.backends import BACKENDS, check_backend, map_unordered
+from benchmarks.diagnostics import EpisodeTrace
 from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import generator_version, small_config
@@ -245,8 +246,10 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         far when the episode ended, equal to ``cost_m`` on success and steps x step
         length otherwise), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
         ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s``,
-        ``error`` (``None``, or ``type``, ``message`` and ``traceback``) and, for
-        planners with a ``stats`` mapping (e.g. network time per step), ``planner_stats``.
+        ``error`` (``None``, or ``type``, ``message`` and ``traceback``),
+        ``diagnostics`` (:class:`benchmarks.diagnostics.EpisodeTrace`: reversals, cells
+        visited, decision churn, over the steps played) and, for planners with a
+        ``stats`` mapping (e.g. network time per step), ``planner_stats``.
     """
     started = time.perf_counter()
     record: dict[str, Any] = {
@@ -264,9 +267,11 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         "reset_ms": None,
         "wall_s": None,
         "error": None,
+        "diagnostics": None,
     }
     decision_s = 0.0
     elapsed_m = 0.0
+    trace: EpisodeTrace | None = None
     try:
         planner = make_planner(spec)
         env = make_env(spec, camera=bool(getattr(planner, "needs_camera", False)))
@@ -275,11 +280,15 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         _reset_planner(planner, env, spec.seed)
         record["reset_ms"] = 1e3 * (time.perf_counter() - reset_started)
         agents = list(env.possible_agents)
+        trace = EpisodeTrace(env.world.resolution_m)
+        trace.observe(observations)
         while env.agents:
             step_started = time.perf_counter()
             actions = planner.act(observations)
             decision_s += time.perf_counter() - step_started
+            trace.decide(planner)
             observations, rewards, _, _, infos = env.step(actions)
+            trace.observe(observations)
             elapsed_m -= float(rewards[agents[0]])
             record["steps"] += 1
         last = infos[agents[0]]
@@ -299,6 +308,7 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         record["elapsed_m"] = elapsed_m
     if record["steps"]:
         record["decision_ms_mean"] = 1e3 * decision_s / record["steps"]
+    record["diagnostics"] = None if trace is None else trace.summary()
     record["wall_s"] = time.perf_counter() - started
     return record
 
