@@ -36,8 +36,8 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     training = meta["training"]
     final = meta["final"]
     manifest_path = data_root / world / "manifest.json"
-    generation = None
-    if manifest_path.exists():
+    generation = data.get("generation")
+    if generation is None and manifest_path.exists():
         generation = json.loads(manifest_path.read_text(encoding="utf-8")).get("last_run")
     params = sum(p.numel() for p in net.parameters())
     lo, hi = data["seed_range"]
@@ -50,7 +50,8 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
         f"--out data/{world}` (defaults: 1 robot, optimistic planner, max 1000 steps per map, "
         f"images {data['settings']['image_shape'][0]} x {data['settings']['image_shape'][1]} "
         f"from the {data['settings']['camera_shape'][0]} x {data['settings']['camera_shape'][1]}"
-        f" panorama): {data['maps']} maps, {data['samples_total']:,} samples.",
+        f" panorama): {data['maps']} maps, {data['samples_total']:,} samples, of {world}"
+        f" generator {data['settings'].get('world_version', 1)}.",
     ]
     if generation:
         lines.append(

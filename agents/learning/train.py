@@ -294,6 +294,8 @@ def train(
             "seed_range": [seeds[0], seeds[-1]],
             "samples_total": int(manifest.get("total_samples", 0)),
             "generation_cpu_s": manifest.get("generation_cpu_s"),
+            # Wall time and workers of the generator's last run, for the model card.
+            "generation": manifest.get("last_run"),
         },
         "split": {
             "train_maps": len(train_maps),
