@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import pickle
 
 import numpy as np
@@ -480,6 +481,25 @@ def test_policy_of_another_world_version_is_refused(tmp_path, monkeypatch):
     monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 99)
     with pytest.raises(CheckpointError, match="office worlds of generator version .* retrain"):
         load_policy(path)
+
+
+def test_resuming_a_run_of_other_worlds_is_refused(tmp_path, monkeypatch):
+    from agents.rl.train import WORLDS_FILE, check_run_worlds
+    from mrlsp_env import maps
+
+    check_run_worlds(tmp_path, "office", resume=False)
+    stored = json.loads((tmp_path / WORLDS_FILE).read_text())
+    assert stored == {"world": "office", "world_version": maps.generator_version("office")}
+    check_run_worlds(tmp_path, "office", resume=True)
+    with pytest.raises(ValueError, match="maze worlds"):
+        check_run_worlds(tmp_path, "maze", resume=True)
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 99)
+    with pytest.raises(ValueError, match="generator version .* another --out"):
+        check_run_worlds(tmp_path, "office", resume=True)
+    # A run folder from before the record holds generator-1 worlds.
+    (tmp_path / WORLDS_FILE).unlink()
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 1)
+    check_run_worlds(tmp_path, "office", resume=True)
 
 
 @pytest.mark.parametrize("world", ["office", "maze"])

@@ -389,6 +389,35 @@ def plot_curves(progress_csv: Path, path: Path, title: str) -> Path:
     return atomic_write_bytes(path, buffer.getvalue())
 
 
+WORLDS_FILE = "worlds.json"
+
+
+def check_run_worlds(out: Path, world: str, resume: bool) -> None:
+    """Record a new run's world and generator version, or check a resumed run's.
+
+    Raises:
+        ValueError: ``resume`` and the run in ``out`` was trained on another world or on
+            worlds of another generator version (runs without the record count as
+            version 1); nothing is loaded.
+    """
+    from mrlsp_env.io import atomic_write_json
+    from mrlsp_env.maps import generator_version
+
+    now = {"world": world, "world_version": generator_version(world)}
+    path = out / WORLDS_FILE
+    if not resume:
+        atomic_write_json(path, now)
+        return
+    stored = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    stored = {"world": stored.get("world", world), "world_version": stored.get("world_version", 1)}
+    if stored != now:
+        raise ValueError(
+            f"--resume: {out} was trained on {stored['world']} worlds of generator version "
+            f"{stored['world_version']}, but this run would train on {world} worlds of version "
+            f"{now['world_version']}; the worlds differ, so start a new run in another --out"
+        )
+
+
 def train(args: TrainArgs) -> dict[str, Any]:
     """Run the training of ``args``; return the summary written to ``args.json``."""
     try:
@@ -405,6 +434,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
     torch.set_num_threads(args.torch_threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    check_run_worlds(out, args.world, args.resume)
     settings = PolicySettings(masked=args.algo == "maskable_ppo")
     if settings.masked:
         from sb3_contrib import MaskablePPO as algo_cls
