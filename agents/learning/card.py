@@ -56,7 +56,8 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     if generation:
         lines.append(
             f"- Data generation time: {generation['wall_s'] / 60:.1f} min wall with "
-            f"{generation['workers']} worker processes ({data['generation_cpu_s'] / 60:.1f} "
+            f"{generation['workers']} worker process"
+            f"{'es' if generation['workers'] != 1 else ''} ({data['generation_cpu_s'] / 60:.1f} "
             "worker-minutes in total)."
         )
     lines += [
