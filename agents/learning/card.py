@@ -36,9 +36,10 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     training = meta["training"]
     final = meta["final"]
     manifest_path = data_root / world / "manifest.json"
-    generation = data.get("generation")
+    generation, cpu_s = data.get("generation"), data["generation_cpu_s"]
     if generation is None and manifest_path.exists():
-        generation = json.loads(manifest_path.read_text(encoding="utf-8")).get("last_run")
+        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
+        generation, cpu_s = manifest.get("last_run"), manifest.get("generation_cpu_s", cpu_s)
     params = sum(p.numel() for p in net.parameters())
     lo, hi = data["seed_range"]
     lines = [
@@ -57,7 +58,7 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
         lines.append(
             f"- Data generation time: {generation['wall_s'] / 60:.1f} min wall with "
             f"{generation['workers']} worker process"
-            f"{'es' if generation['workers'] != 1 else ''} ({data['generation_cpu_s'] / 60:.1f} "
+            f"{'es' if generation['workers'] != 1 else ''} ({cpu_s / 60:.1f} "
             "worker-minutes in total)."
         )
     lines += [
