@@ -72,7 +72,8 @@ def _world_section(world: str, path: Path, leaderboard: Path) -> list[str]:
         f"- Budget: {meta.get('timesteps', 0):,} environment steps (robot slots), "
         f"{_fmt(meta.get('wall_minutes'))} min wall time on the 2-core development VM "
         "(1 torch thread, 1 env worker; what else ran on the machine: notes below).",
-        f"- Training maps: seeds {meta.get('train_seeds')}; team sizes "
+        f"- Training maps: seeds {meta.get('train_seeds')} of {world} generator "
+        f"{file.world_version}; team sizes "
         f"{meta.get('robots')} (one env copy each, parameter sharing); episodes cut at "
         f"{meta.get('max_cycles')} steps; shaping coefficient {meta.get('shaping_coef')}.",
         f"- Hyperparameters: {', '.join(f'{k} {v}' for k, v in hyper.items())}.",

@@ -190,6 +190,8 @@ class PolicyFile:
         world: The world kind it was trained on.
         metadata: Training metadata (command, budget, results).
         sha256: Digest of the weights.
+        world_version: Generator version of the worlds it was trained on (files
+            written before versions were recorded: 1).
     """
 
     policy: Any
@@ -199,6 +201,7 @@ class PolicyFile:
     world: str
     metadata: dict[str, Any]
     sha256: str
+    world_version: int = 1
 
 
 def save_policy(
@@ -279,6 +282,7 @@ def load_policy(
         str(payload.get("world")),
         metadata,
         str(payload["sha256"]),
+        int(payload.get("world_version", 1)),
     )
 
 
