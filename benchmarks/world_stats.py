@@ -39,9 +39,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import math
-import os
-import platform
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -50,7 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from mrlsp_env import __version__, grid
+from benchmarks import leaderboard
+from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, maze, office
 from mrlsp_env.maps.__main__ import parse_seeds
@@ -247,19 +245,6 @@ def measure_worlds(kind: str, seeds: Sequence[int]) -> dict[str, Any]:
     }
 
 
-def _git_commit() -> str:
-    root = Path(__file__).resolve().parents[1]
-    try:
-        run = lambda *a: subprocess.run(  # noqa: E731
-            a, cwd=root, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        commit = run("git", "rev-parse", "--short", "HEAD")
-        dirty = run("git", "status", "--porcelain", "--untracked-files=no")
-        return commit + ("-dirty" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 def _fmt(value: float) -> str:
     if abs(value) >= 100:
         return f"{value:.0f}"
@@ -333,10 +318,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = {
         "command": "python -m benchmarks.world_stats"
         + "".join(f" {a}" for a in (sys.argv[1:] if argv is None else argv)),
-        "commit": _git_commit(),
+        "commit": leaderboard._git_commit(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs,"
-        f" Python {platform.python_version()}, numpy {np.__version__}, mrlsp-env {__version__}",
+        "machine": leaderboard.machine(),
         "reference": {
             kind: {"source": REFERENCE_SOURCE.format(generator=ref["generator"]), **ref}
             for kind, ref in REFERENCE.items()
