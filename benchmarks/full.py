@@ -160,8 +160,7 @@ def summary_markdown(
     cells = leaderboard.cell_stats(records, config)
     scatters, team_plots = leaderboard.plot_names(cells)
     body = leaderboard.markdown(
-        cells,
-        leaderboard.paired_diffs(records),
+        records,
         config,
         [name for *_, name in scatters],
         team_plots,

@@ -15,15 +15,18 @@ episodes per minute, command, commit, machine) goes to ``TIMING.md`` and
 ``run_info.json`` instead.
 
 Tables follow the paper's (DESIGN.md section 8): per world, rows are planners and
-columns team sizes. Mean cost counts successful episodes only; failures (including
-episodes whose planner raised) count in the success rate. A second table, mean cost
-counting failures, charges a failed episode the cost elapsed when it ended (the
+columns team sizes. The headline tables count every episode: a failed episode
+(including one whose planner raised) is charged the cost elapsed when it ended (the
 record's ``elapsed_m``: steps x step length; for records written before that field,
-``steps`` x the step length of ``config.json``'s env settings). Paired differences
-compare two planners on the seeds where both succeeded. Plots: per world, mean cost
-versus team size (``cost_vs_robots_WORLD.png``) and, per pair of planners, cost of one
-against the other per seed (``scatter_WORLD_A_vs_B.png``). Planners without paper
-numbers (e.g. the RL baseline) show "—" in the paper columns.
+``steps`` x the step length of ``config.json``'s env settings), with mean, median and
+success rate, the ratio of total cost to the known-map planner's on the same seeds, and
+paired differences over every seed both planners played. A worst-episodes table lists,
+per team size, the episodes with the highest cost over the known-map cost of their seed,
+with the command that records each one's video. The same statistics over successful
+episodes only follow as a secondary view. Plots: per world, mean cost versus team size
+(``cost_vs_robots_WORLD.png``) and, per pair of planners, cost of one against the other
+per seed (``scatter_WORLD_A_vs_B.png``). Planners without paper numbers (e.g. the RL
+baseline) show "—" in the paper columns.
 """
 
 from __future__ import annotations
@@ -68,6 +71,8 @@ PAPER_COST_CELLS: dict[str, dict[str, dict[int, float]]] = {
 PAPER_ALIASES: dict[str, str] = {"mr_lsp": "mrlsp", "lsalsp": "lsa_lsp", "lsa-lsp": "lsa_lsp"}
 KNOWN_MAP = "known_map"
 CONFIDENCE = 0.95
+#: Rows of each world and team size in the worst-episodes table.
+WORST_EPISODES = 5
 #: What a missing number shows as in the Markdown tables.
 MISSING = "—"
 
@@ -131,6 +136,10 @@ class CellStats:
         se_all_m: Its standard error [m].
         ci_all_low_m: Lower end of its 95% t confidence interval [m].
         ci_all_high_m: Upper end [m].
+        median_all_m: Median cost counting failures [m], over every episode.
+        median_cost_m: Median cost of the successful episodes [m].
+        ratio_all_to_known: Total cost counting failures over the known-map planner's
+            total on the seeds both played (``nan`` without known-map results).
     """
 
     episodes: int
@@ -145,6 +154,9 @@ class CellStats:
     se_all_m: float = math.nan
     ci_all_low_m: float = math.nan
     ci_all_high_m: float = math.nan
+    median_all_m: float = math.nan
+    median_cost_m: float = math.nan
+    ratio_all_to_known: float = math.nan
 
     @property
     def success_rate(self) -> float:
@@ -215,19 +227,14 @@ def cell_stats(
             ``elapsed_m`` (see :func:`step_length_m`).
     """
     costs = _costs(records)
+    elapsed = _elapsed_costs(records, config)
     counts: dict[tuple[str, str, int], list[int]] = {}
-    elapsed: dict[tuple[str, str, int], dict[int, float]] = {}
-    steps_m: dict[str, float] = {}
     for r in records:
         key = (r["world"], r["planner"], int(r["robots"]))
         c = counts.setdefault(key, [0, 0, 0])
         c[0] += 1
         c[1] += int(bool(r["success"]) and r["error"] is None)
         c[2] += int(r["error"] is not None)
-        if not _succeeded(r) and r.get("elapsed_m") is None and r["world"] not in steps_m:
-            steps_m[r["world"]] = step_length_m(r["world"], config)
-        step_m = steps_m.get(r["world"], math.nan)
-        elapsed.setdefault(key, {})[int(r["seed"])] = elapsed_cost_m(r, step_m)
     out = {}
     for key in sorted(counts):
         world, _, robots = key
@@ -243,16 +250,71 @@ def cell_stats(
         )
         episodes, successes, errors = counts[key]
         every = elapsed[key]
-        all_mean, all_se, all_lo, all_hi = _mean_ci([every[s] for s in sorted(every)])
+        all_values = [every[s] for s in sorted(every)]
+        all_mean, all_se, all_lo, all_hi = _mean_ci(all_values)
+        known_all = elapsed.get((world, KNOWN_MAP, robots), {})
+        both = sorted(set(every) & set(known_all))
+        known_total = math.fsum(known_all[s] for s in both)
+        ratio_all = (
+            math.fsum(every[s] for s in both) / known_total
+            if both and known_total > 0
+            else math.nan
+        )
         out[key] = CellStats(
-            episodes, successes, errors, mean, se, lo, hi, ratio, all_mean, all_se, all_lo, all_hi
+            episodes,
+            successes,
+            errors,
+            mean,
+            se,
+            lo,
+            hi,
+            ratio,
+            all_mean,
+            all_se,
+            all_lo,
+            all_hi,
+            _median(all_values),
+            _median(values),
+            ratio_all,
         )
     return out
 
 
-def paired_diffs(records: Sequence[Mapping[str, Any]]) -> list[PairedDiff]:
-    """Paired cost differences of every pair of planners, per world and team size."""
-    costs = _costs(records)
+def _median(values: Sequence[float]) -> float:
+    return float(np.median(values)) if len(values) else math.nan
+
+
+def _elapsed_costs(
+    records: Iterable[Mapping[str, Any]], config: Mapping[str, Any] | None = None
+) -> dict[tuple[str, str, int], dict[int, float]]:
+    """``(world, planner, robots) -> {seed: cost counting failures}`` of every episode."""
+    out: dict[tuple[str, str, int], dict[int, float]] = {}
+    steps_m: dict[str, float] = {}
+    for r in records:
+        if not _succeeded(r) and r.get("elapsed_m") is None and r["world"] not in steps_m:
+            steps_m[r["world"]] = step_length_m(r["world"], config)
+        key = (r["world"], r["planner"], int(r["robots"]))
+        out.setdefault(key, {})[int(r["seed"])] = elapsed_cost_m(
+            r, steps_m.get(r["world"], math.nan)
+        )
+    return out
+
+
+def paired_diffs(
+    records: Sequence[Mapping[str, Any]],
+    every_episode: bool = False,
+    config: Mapping[str, Any] | None = None,
+) -> list[PairedDiff]:
+    """Paired cost differences of every pair of planners, per world and team size.
+
+    Args:
+        records: Episode records.
+        every_episode: Compare every seed both planners played, a failed episode
+            charged its elapsed cost (:func:`elapsed_cost_m`); by default only the
+            seeds where both succeeded.
+        config: The run's ``config.json``, for the step length of old records.
+    """
+    costs = _elapsed_costs(records, config) if every_episode else _costs(records)
     out = []
     groups = sorted({(w, r) for w, _, r in costs})
     for world, robots in groups:
@@ -306,7 +368,8 @@ def mean_text(mean: float, se: float, lo: float, hi: float) -> str:
 
 
 def _cost_text(c: CellStats) -> str:
-    return mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m)
+    mean = mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m)
+    return f"{mean}; median {fmt(c.median_cost_m)}"
 
 
 def success_text(c: CellStats) -> str:
@@ -318,14 +381,23 @@ def success_text(c: CellStats) -> str:
 
 def _cost_all_text(c: CellStats) -> str:
     mean = mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m)
-    return f"{mean}; {100 * c.success_rate:.0f}% success"
+    return f"{mean}; median {fmt(c.median_all_m)}; {100 * c.success_rate:.0f}% success"
 
 
 def _ratio_text(
-    cells: Mapping[tuple[str, str, int], CellStats], world: str, planner: str, robots: int
+    cells: Mapping[tuple[str, str, int], CellStats],
+    world: str,
+    planner: str,
+    robots: int,
+    every_episode: bool = False,
 ) -> str:
     cell = cells.get((world, planner, robots))
-    ours = MISSING if cell is None else fmt(cell.ratio_to_known, 3)
+    ratio = (
+        math.nan
+        if cell is None
+        else (cell.ratio_all_to_known if every_episode else cell.ratio_to_known)
+    )
+    ours = MISSING if cell is None else fmt(ratio, 3)
     return f"{ours} / {fmt(paper_ratio(world, planner, robots), 3)}"
 
 
@@ -346,24 +418,112 @@ MAZE_PAPER_NOTE = (
 """Printed under the maze's ratio table (issue 14)."""
 
 
+@dataclass(frozen=True)
+class WorstEpisode:
+    """An episode among the most expensive relative to the known-map cost of its seed.
+
+    Attributes:
+        world: World kind.
+        robots: Team size.
+        planner: Planner name.
+        seed: World seed.
+        cost_m: Cost counting failures [m] (:func:`elapsed_cost_m`).
+        known_m: The known-map planner's cost on the same seed [m].
+        success: Whether the episode reached the goal.
+    """
+
+    world: str
+    robots: int
+    planner: str
+    seed: int
+    cost_m: float
+    known_m: float
+    success: bool
+
+    @property
+    def ratio(self) -> float:
+        """Cost over the known-map cost."""
+        return self.cost_m / self.known_m if self.known_m > 0 else math.inf
+
+
+def worst_episodes(
+    records: Sequence[Mapping[str, Any]],
+    config: Mapping[str, Any] | None = None,
+    count: int = WORST_EPISODES,
+) -> list[WorstEpisode]:
+    """Per world and team size, the ``count`` episodes with the highest cost ratio.
+
+    The ratio divides an episode's cost counting failures by the known-map planner's
+    cost on the same seed; episodes of seeds without a known-map record are left out.
+    Ties go to the planner name, then the seed.
+    """
+    elapsed = _elapsed_costs(records, config)
+    succeeded = {
+        (r["world"], r["planner"], int(r["robots"]), int(r["seed"])): _succeeded(r) for r in records
+    }
+    found: dict[tuple[str, int], list[WorstEpisode]] = {}
+    for (world, planner, robots), by_seed in sorted(elapsed.items()):
+        known = elapsed.get((world, KNOWN_MAP, robots), {})
+        if planner == KNOWN_MAP:
+            continue
+        for seed, cost in by_seed.items():
+            if seed in known:
+                success = succeeded[(world, planner, robots, seed)]
+                found.setdefault((world, robots), []).append(
+                    WorstEpisode(world, robots, planner, seed, cost, known[seed], success)
+                )
+    out = []
+    for key in sorted(found):
+        ranked = sorted(found[key], key=lambda e: (-e.ratio, e.planner, e.seed))
+        out += ranked[:count]
+    return out
+
+
+def _diff_table(diffs: Sequence[PairedDiff]) -> list[str]:
+    if not diffs:
+        return ["Only one planner ran: no pairs."]
+    return md_table(
+        ["robots", "A", "B", "seeds", "mean A - B", "95% CI", "p (paired t)"],
+        (
+            [
+                str(d.robots),
+                d.a,
+                d.b,
+                str(d.seeds),
+                fmt(d.mean_diff_m),
+                f"{fmt(d.ci_low_m)} to {fmt(d.ci_high_m)}",
+                fmt(d.p_value, 4),
+            ]
+            for d in diffs
+        ),
+    )
+
+
 def markdown(
-    cells: Mapping[tuple[str, str, int], CellStats],
-    diffs: Sequence[PairedDiff],
+    records: Sequence[Mapping[str, Any]],
     config: Mapping[str, Any],
     plots: Sequence[str],
     team_plots: Mapping[str, str] | None = None,
     link_prefix: str = "",
 ) -> str:
-    """``LEADERBOARD.md``: per world, the paper-style tables and paired differences.
+    """``LEADERBOARD.md``: per world, tables that count every episode, then the rest.
+
+    Per world: cost counting failures (mean and median) with the success rate, the ratio
+    to the known-map cost and paired differences counting every episode, the worst
+    episodes, then the same statistics on successful episodes only, and the paper's
+    costs.
 
     Args:
-        cells: :func:`cell_stats` of the records.
-        diffs: :func:`paired_diffs` of the records.
+        records: Episode records.
         config: The run's ``config.json``.
         plots: File names of the scatter plots.
         team_plots: World -> file name of its cost-versus-team-size plot.
         link_prefix: Put before every link (for a copy of the page in another folder).
     """
+    cells = cell_stats(records, config)
+    diffs = paired_diffs(records)
+    diffs_all = paired_diffs(records, every_episode=True, config=config)
+    worst = worst_episodes(records, config)
     team_plots = team_plots or {}
     small = bool(config.get("small_worlds"))
     lines = [
@@ -371,12 +531,15 @@ def markdown(
         "",
         f"Settings (`config.json`): `{json.dumps(config, sort_keys=True)}`.",
         "",
-        "Mean cost [m] is over successful episodes only, +- its standard error, with the"
-        " 95% t confidence interval; failed episodes (timeouts, and episodes whose planner"
-        " raised) count in the success rate and are left out of the mean cost. The ratio"
-        " to known map divides a planner's total cost by the known-map planner's on the"
-        " seeds where both succeeded. The paper's costs (DESIGN.md section 8, 100 test"
-        " maps) are in grid cells, so compare the ratios to known map, not the costs."
+        "Every episode counts in the headline tables: a failed episode (a timeout, or a"
+        " planner that raised) is charged the cost elapsed when it ended (steps x step"
+        " length), the ratio to known map divides a planner's total cost so counted by the"
+        " known-map planner's on the same seeds, and the paired differences compare every"
+        " seed both planners played. Means come with their standard error and 95% t"
+        " confidence interval, medians beside them. The same statistics over successful"
+        " episodes only follow, as a secondary view. The paper's costs (DESIGN.md section"
+        " 8, 100 test maps) are in grid cells, so compare the ratios to known map, not the"
+        " costs."
         + (
             " These are the small test-size worlds: the paper's numbers are for the"
             " full-size worlds and are shown for reference only."
@@ -387,17 +550,16 @@ def markdown(
         "Planner time per step, episodes per minute, command, commit and machine:"
         " `TIMING.md` and `run_info.json`.",
     ]
-    worlds_played = sorted({w for w, _, _ in cells})
-    if worlds_played:
+    worlds = sorted({w for w, _, _ in cells})
+    if worlds:
         # Folders written before versions were recorded hold generator-1 worlds.
         versions = config.get("world_versions", {})
-        played = ", ".join(f"{w} generator {versions.get(w, 1)}" for w in worlds_played)
+        played = ", ".join(f"{w} generator {versions.get(w, 1)}" for w in worlds)
         lines += [
             "",
             f"Worlds: {played} (`mrlsp_env.maps.GENERATOR_VERSIONS`); every record of a"
             " world comes from that one generator version.",
         ]
-    worlds = sorted({w for w, _, _ in cells})
     for world in worlds:
         planners = sorted({p for w, p, _ in cells if w == world})
         robots = sorted({r for w, _, r in cells if w == world})
@@ -412,61 +574,85 @@ def markdown(
                 ),
             ]
 
-        lines += ["", f"## {world}", "", "### Mean cost [m] +- standard error (95% CI)", ""]
-        lines += md_table(
-            header,
-            (
-                row(
-                    p,
-                    _cost_text,
-                )
-                for p in planners
-            ),
-        )
-        lines += ["", "### Success rate", ""]
-        lines += md_table(header, (row(p, success_text) for p in planners))
         lines += [
             "",
-            "### Mean cost counting failures [m] +- standard error (95% CI); success rate",
+            f"## {world}",
             "",
-            "A failed episode counts the cost elapsed when it ended (steps x step length).",
+            "### Cost of every episode [m]: mean +- standard error (95% CI); median; success",
             "",
         ]
         lines += md_table(header, (row(p, _cost_all_text) for p in planners))
         if world in team_plots:
             name = team_plots[world]
             lines += ["", f"Mean cost versus team size: [{name}]({link_prefix}{name})"]
-        lines += ["", "### Ratio to known-map cost (ours / paper)", ""]
+        lines += ["", "### Ratio to known-map cost, every episode counted (ours / paper)", ""]
+        lines += md_table(
+            header,
+            ([p, *(_ratio_text(cells, world, p, r, True) for r in robots)] for p in planners),
+        )
+        if world == "maze":
+            lines += ["", MAZE_PAPER_NOTE]
+        lines += ["", "### Paired differences of cost, every episode counted, A - B [m]", ""]
+        lines += _diff_table([d for d in diffs_all if d.world == world])
+        mine = [e for e in worst if e.world == world]
+        lines += [
+            "",
+            "### Worst episodes (cost counting failures over the known-map cost of the seed)",
+            "",
+        ]
+        if mine:
+            lines += md_table(
+                [
+                    "robots",
+                    "planner",
+                    "seed",
+                    "cost [m]",
+                    "known map [m]",
+                    "ratio",
+                    "success",
+                    "video (made on demand)",
+                ],
+                (
+                    [
+                        str(e.robots),
+                        e.planner,
+                        str(e.seed),
+                        fmt(e.cost_m),
+                        fmt(e.known_m),
+                        fmt(e.ratio),
+                        "yes" if e.success else "no",
+                        f"`mrlsp-bench --video {e.world} {e.planner} {e.robots} {e.seed}`",
+                    ]
+                    for e in mine
+                ),
+            )
+        else:
+            lines.append("No episodes beside the known-map planner's.")
+        lines += [
+            "",
+            "### On successes only",
+            "",
+            "#### Mean cost [m] +- standard error (95% CI); median",
+            "",
+        ]
+        lines += md_table(header, (row(p, _cost_text) for p in planners))
+        lines += ["", "#### Success rate", ""]
+        lines += md_table(header, (row(p, success_text) for p in planners))
+        lines += [
+            "",
+            "#### Ratio to known-map cost on seeds where both succeeded (ours / paper)",
+            "",
+        ]
         lines += md_table(
             header,
             ([p, *(_ratio_text(cells, world, p, r) for r in robots)] for p in planners),
         )
-        if world == "maze":
-            lines += ["", MAZE_PAPER_NOTE]
+        lines += ["", "#### Paired differences of cost, A - B [m] (seeds where both succeeded)", ""]
+        lines += _diff_table([d for d in diffs if d.world == world])
         lines += ["", "### Paper: mean cost [grid cells]", ""]
         lines += md_table(
             header, ([p, *(fmt(paper_cost(world, p, r)) for r in robots)] for p in planners)
         )
-        lines += ["", "### Paired differences of cost, A - B [m] (seeds where both succeeded)", ""]
-        world_diffs = [d for d in diffs if d.world == world]
-        if world_diffs:
-            lines += md_table(
-                ["robots", "A", "B", "seeds", "mean A - B", "95% CI", "p (paired t)"],
-                (
-                    [
-                        str(d.robots),
-                        d.a,
-                        d.b,
-                        str(d.seeds),
-                        fmt(d.mean_diff_m),
-                        f"{fmt(d.ci_low_m)} to {fmt(d.ci_high_m)}",
-                        fmt(d.p_value, 4),
-                    ]
-                    for d in world_diffs
-                ),
-            )
-        else:
-            lines.append("Only one planner ran: no pairs.")
     if plots:
         lines += ["", "## Scatter plots (cost of A vs cost of B per seed)", ""]
         lines += [f"- [{name}]({link_prefix}{name})" for name in plots]
@@ -485,7 +671,8 @@ def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
     header = (
         "world,planner,robots,episodes,successes,errors,success_rate,mean_cost_m,se_cost_m,"
         "ci95_low_m,ci95_high_m,ratio_to_known,paper_cost_cells,paper_ratio_to_known,"
-        "mean_cost_all_m,se_cost_all_m,ci95_all_low_m,ci95_all_high_m"
+        "mean_cost_all_m,se_cost_all_m,ci95_all_low_m,ci95_all_high_m,median_cost_all_m,"
+        "median_cost_m,ratio_all_to_known"
     )
     lines = [header]
     for (world, planner, robots), c in sorted(cells.items()):
@@ -502,6 +689,9 @@ def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
             c.se_all_m,
             c.ci_all_low_m,
             c.ci_all_high_m,
+            c.median_all_m,
+            c.median_cost_m,
+            c.ratio_all_to_known,
         ]
         lines.append(
             _csv_line(
@@ -512,17 +702,23 @@ def csv_text(cells: Mapping[tuple[str, str, int], CellStats]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def paired_csv_text(diffs: Sequence[PairedDiff]) -> str:
-    """``paired.csv``: one row per (world, robots, planner pair)."""
-    lines = ["world,robots,a,b,seeds,mean_diff_m,ci95_low_m,ci95_high_m,p_value"]
-    for d in diffs:
-        values = [d.mean_diff_m, d.ci_low_m, d.ci_high_m, d.p_value]
-        lines.append(
-            _csv_line(
-                [d.world, d.robots, d.a, d.b, d.seeds]
-                + ["" if math.isnan(v) else f"{v:.6f}" for v in values]
+def paired_csv_text(diffs: Sequence[PairedDiff], diffs_all: Sequence[PairedDiff] = ()) -> str:
+    """``paired.csv``: one row per (world, robots, planner pair) and way of counting.
+
+    ``counted`` is ``successes`` (seeds where both succeeded, ``diffs``) or ``every``
+    (every seed both played, failures at their elapsed cost, ``diffs_all``).
+    """
+    lines = ["world,robots,a,b,seeds,mean_diff_m,ci95_low_m,ci95_high_m,p_value,counted"]
+    for counted, group in (("successes", diffs), ("every", diffs_all)):
+        for d in group:
+            values = [d.mean_diff_m, d.ci_low_m, d.ci_high_m, d.p_value]
+            lines.append(
+                _csv_line(
+                    [d.world, d.robots, d.a, d.b, d.seeds]
+                    + ["" if math.isnan(v) else f"{v:.6f}" for v in values]
+                    + [counted]
+                )
             )
-        )
     return "\n".join(lines) + "\n"
 
 
@@ -789,6 +985,7 @@ def write_all(
     out = Path(out)
     cells = cell_stats(records, config)
     diffs = paired_diffs(records)
+    diffs_all = paired_diffs(records, every_episode=True, config=config)
     written = []
     scatters, team_plots = plot_names(cells)
     for world, a, b, name in scatters:
@@ -797,10 +994,10 @@ def write_all(
         written.append(atomic_write_bytes(out / name, team_size_png(cells, world)))
     plots = [name for *_, name in scatters]
     written.append(
-        atomic_write_text(out / "LEADERBOARD.md", markdown(cells, diffs, config, plots, team_plots))
+        atomic_write_text(out / "LEADERBOARD.md", markdown(records, config, plots, team_plots))
     )
     written.append(atomic_write_text(out / "leaderboard.csv", csv_text(cells)))
-    written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs)))
+    written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs, diffs_all)))
     now = {
         "commit": _git_commit(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

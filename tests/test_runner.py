@@ -158,7 +158,7 @@ def test_tiny_run_writes_every_file(tmp_path):
         assert (out / f"cost_vs_robots_{world}.png").stat().st_size > 0
     text = (out / "LEADERBOARD.md").read_text()
     assert "## office" in text and "## maze" in text and "3/3 (100%)" in text
-    assert "(cost_vs_robots_maze.png)" in text and "### Mean cost counting failures" in text
+    assert "(cost_vs_robots_maze.png)" in text and "### Cost of every episode" in text
     csv = (out / "leaderboard.csv").read_text().splitlines()
     assert len(csv) == 1 + 2 * 2 * 2
     assert json.loads((out / "config.json").read_text())["small_worlds"] is True

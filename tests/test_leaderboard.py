@@ -1,0 +1,96 @@
+"""Leaderboard statistics that count every episode, against hand-worked numbers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from benchmarks import leaderboard
+
+
+def _record(planner, seed, cost=None, elapsed=None, robots=2, world="office"):
+    return dict(
+        world=world,
+        planner=planner,
+        robots=robots,
+        seed=seed,
+        success=cost is not None,
+        cost_m=cost,
+        elapsed_m=cost if cost is not None else elapsed,
+        steps=10,
+        error=None,
+    )
+
+
+# Three seeds; planner "a" fails seed 2 after 50 m, planner "b" succeeds everywhere.
+RECORDS = [
+    _record("known_map", 0, 10.0),
+    _record("known_map", 1, 20.0),
+    _record("known_map", 2, 30.0),
+    _record("a", 0, 12.0),
+    _record("a", 1, 22.0),
+    _record("a", 2, elapsed=50.0),
+    _record("b", 0, 30.0),
+    _record("b", 1, 21.0),
+    _record("b", 2, 33.0),
+]
+
+
+def test_every_episode_statistics():
+    a = leaderboard.cell_stats(RECORDS)[("office", "a", 2)]
+    assert a.mean_all_m == pytest.approx((12 + 22 + 50) / 3)
+    assert a.median_all_m == pytest.approx(22.0)
+    assert a.median_cost_m == pytest.approx(17.0)  # successes 12 and 22
+    # Every episode: (12 + 22 + 50) / (10 + 20 + 30); successes only: seeds 0 and 1.
+    assert a.ratio_all_to_known == pytest.approx(84 / 60)
+    assert a.ratio_to_known == pytest.approx(34 / 30)
+
+
+def test_paired_differences_counting_every_episode():
+    every = leaderboard.paired_diffs(RECORDS, every_episode=True)
+    ab = next(d for d in every if (d.a, d.b) == ("a", "b"))
+    diffs = [12 - 30, 22 - 21, 50 - 33]
+    assert ab.seeds == 3 and ab.mean_diff_m == pytest.approx(np.mean(diffs))
+    lo, hi = stats.t.interval(0.95, 2, loc=np.mean(diffs), scale=stats.sem(diffs))
+    assert (ab.ci_low_m, ab.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
+    assert ab.p_value == pytest.approx(stats.ttest_rel([12, 22, 50], [30, 21, 33])[1])
+    successes = next(d for d in leaderboard.paired_diffs(RECORDS) if (d.a, d.b) == ("a", "b"))
+    assert successes.seeds == 2
+
+
+def test_worst_episodes_rank_by_ratio_to_the_known_map_cost():
+    worst = leaderboard.worst_episodes(RECORDS, count=3)
+    ranked = [(e.planner, e.seed, round(e.ratio, 4)) for e in worst]
+    # Ratios: b0 3.0, a2 1.667, a0 1.2, a1 1.1, b2 1.1, b1 1.05; the known map is left out.
+    assert ranked == [("b", 0, 3.0), ("a", 2, round(50 / 30, 4)), ("a", 0, 1.2)]
+    assert [e.success for e in worst] == [True, False, True]
+    assert all(e.planner != "known_map" for e in leaderboard.worst_episodes(RECORDS))
+
+
+def test_page_leads_with_every_episode_tables(tmp_path):
+    config = {"small_worlds": False, "env": {"office": {}}, "world_versions": {"office": 2}}
+    leaderboard.write_all(tmp_path, RECORDS, config)
+    text = (tmp_path / "LEADERBOARD.md").read_text()
+    order = [
+        "### Cost of every episode",
+        "### Ratio to known-map cost, every episode counted",
+        "### Paired differences of cost, every episode counted",
+        "### Worst episodes",
+        "### On successes only",
+        "### Paper: mean cost",
+    ]
+    positions = [text.index(heading) for heading in order]
+    assert positions == sorted(positions)
+    assert "Worlds: office generator 2" in text
+    assert "`mrlsp-bench --video office b 2 0`" in text
+    se = np.std([12, 22, 50], ddof=1) / math.sqrt(3)
+    assert f"| a | 28.00 +- {se:.2f}" in text and "median 22.00" in text  # every episode
+    csv_lines = (tmp_path / "paired.csv").read_text().splitlines()
+    assert csv_lines[0].endswith(",counted")
+    assert sum(line.endswith(",every") for line in csv_lines) == 3
+    header = (tmp_path / "leaderboard.csv").read_text().splitlines()[0]
+    assert header.endswith("median_cost_all_m,median_cost_m,ratio_all_to_known")
+    assert not math.isnan(leaderboard.cell_stats(RECORDS)[("office", "b", 2)].ratio_all_to_known)
