@@ -2,7 +2,8 @@
 
 Run::
 
-    python -m benchmarks.world_stats                       # office and maze, seeds 2000-2099
+    python -m benchmarks.world_stats                       # office and maze, seeds 2000-2099,
+                                                           # and blocks of 1000-1599 for the spread
     python -m benchmarks.world_stats --worlds office --seeds 1000-1099 --out /tmp/stats
 
 It writes ``worlds.md`` and ``worlds.json`` to ``--out`` (default
@@ -80,7 +81,7 @@ REFERENCE: dict[str, dict[str, Any]] = {
             "start_goal_in_room": 0.73,
             "start_goal_in_hallway": 0.26,
             "midpoint_goal_path_cells": 150.0,
-            "midpoint_goal_path_cells_ci95": 5.0,
+            "midpoint_goal_path_cells_se": 5.0,
         },
     },
     "maze": {
@@ -88,7 +89,7 @@ REFERENCE: dict[str, dict[str, Any]] = {
         "figures": {
             "free_fraction": 0.542,
             "midpoint_goal_path_cells": 74.9,
-            "midpoint_goal_path_cells_ci95": 3.9,
+            "midpoint_goal_path_cells_se": 3.9,
         },
     },
 }
@@ -209,6 +210,42 @@ def measure(world: World, layout: office.OfficeLayout | None = None) -> dict[str
     return out
 
 
+BLOCK = 100
+"""Seeds per block in the block table (``--blocks``)."""
+BLOCK_STATS = (
+    "free_fraction",
+    "hallway_intersections",
+    "hallway_loops",
+    "free_space_loops",
+    "midpoint_goal_path_cells",
+)
+"""Statistics of the block table."""
+
+
+def measure_blocks(kind: str, seeds: Sequence[int]) -> tuple[list[dict[str, Any]], dict]:
+    """Means of :data:`BLOCK_STATS` per block of :data:`BLOCK` seeds, and pooled over all.
+
+    Returns:
+        ``(blocks, pooled)``: one ``{"seeds", "means"}`` per block, and per statistic
+        the pooled mean and its standard error (with ``maps``).
+    """
+    blocks, rows = [], []
+    for start in range(0, len(seeds), BLOCK):
+        part = list(seeds[start : start + BLOCK])
+        measured = measure_worlds(kind, part)
+        means = {n: s["mean"] for n, s in measured["stats"].items() if n in BLOCK_STATS}
+        blocks.append({"seeds": [part[0], part[-1]], "means": means})
+        rows += measured["per_map"]
+    pooled: dict[str, Any] = {"maps": len(rows)}
+    for name in blocks[0]["means"]:
+        values = np.asarray([r[name] for r in rows], dtype=np.float64)
+        pooled[name] = {
+            "mean": float(values.mean()),
+            "se": float(values.std(ddof=1) / math.sqrt(values.size)) if values.size > 1 else 0.0,
+        }
+    return blocks, pooled
+
+
 def _summary(values: Sequence[float]) -> dict[str, float]:
     arr = np.asarray(values, dtype=np.float64)
     sd = float(arr.std(ddof=1)) if arr.size > 1 else 0.0
@@ -283,8 +320,8 @@ def _markdown(result: dict[str, Any]) -> str:
             ref_cell = "" if quoted is None else _fmt(quoted)
             if name in _LOOPS and f"{name}_share_none" in figures:
                 ref_cell += f" ({100 * figures[f'{name}_share_none']:.0f}% none)"
-            if f"{name}_ci95" in figures:
-                ref_cell += f" +- {_fmt(figures[f'{name}_ci95'])}"
+            if f"{name}_se" in figures:
+                ref_cell += f" (SE {_fmt(figures[f'{name}_se'])})"
             if name == "start_goal_in_room" and "start_goal_in_room" in figures:
                 ref_cell = _fmt(figures["start_goal_in_room"])
             lines.append(
@@ -292,6 +329,28 @@ def _markdown(result: dict[str, Any]) -> str:
                 f" {_fmt(s['min'])} | {_fmt(s['max'])} | {none} | {ref_cell} |"
             )
         lines += ["", f"Reference: {REFERENCE_SOURCE.format(generator=ref['generator'])}."]
+        blocks = result.get("blocks", {}).get(kind)
+        if blocks:
+            names = [n for n in BLOCK_STATS if n in blocks[0]["means"]]
+            lines += [
+                "",
+                f"### How much a 100-map mean varies: {kind}, blocks of {BLOCK} seeds",
+                "",
+                "The same statistics over other seed blocks (no test map among them) show"
+                " how far the mean of one block of 100 maps, such as the test maps above,"
+                " strays by chance.",
+                "",
+                "| seeds | " + " | ".join(names) + " |",
+                "|---" + "|---:" * len(names) + "|",
+            ]
+            for b in blocks:
+                cells = " | ".join(_fmt(b["means"][n]) for n in names)
+                lines.append(f"| {b['seeds'][0]}-{b['seeds'][1]} | {cells} |")
+            pooled = result["blocks_pooled"][kind]
+            cells = " | ".join(
+                f"{_fmt(pooled[n]['mean'])} +- {_fmt(pooled[n]['se'])}" for n in names
+            )
+            lines.append(f"| all {pooled['maps']} maps (mean +- SE) | {cells} |")
     lines += [
         "",
         "The paper's known-map maze mean (130.55 cells) cannot come from maps like these: the"
@@ -313,6 +372,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--seeds", type=parse_seeds, default=list(range(2000, 2100)), help="e.g. 2000-2099"
     )
+    parser.add_argument(
+        "--blocks",
+        type=lambda text: parse_seeds(text) if text.strip() else [],
+        default=list(range(1000, 1600)),
+        help="seeds measured in blocks of 100 to show the spread of a 100-map mean"
+        " (default 1000-1599, training and validation maps; '' for none)",
+    )
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
     args = parser.parse_args(argv)
     result = {
@@ -327,6 +393,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         },
         "worlds": {kind: measure_worlds(kind, args.seeds) for kind in args.worlds},
     }
+    if args.blocks:
+        measured = {kind: measure_blocks(kind, args.blocks) for kind in args.worlds}
+        result["blocks"] = {kind: m[0] for kind, m in measured.items()}
+        result["blocks_pooled"] = {kind: m[1] for kind, m in measured.items()}
     atomic_write_json(args.out / "worlds.json", result)
     atomic_write_text(args.out / "worlds.md", _markdown(result))
     sys.stdout.write(_markdown(result))

@@ -87,18 +87,24 @@ def test_maze_statistics_and_a_missing_layout():
 
 
 def test_command_writes_the_report(tmp_path, capsys):
-    assert world_stats.main(["--seeds", "1000-1002", "--out", str(tmp_path)]) == 0
+    argv = ["--seeds", "1000-1002", "--blocks", "1500-1501", "--out", str(tmp_path)]
+    assert world_stats.main(argv) == 0
     result = json.loads((tmp_path / "worlds.json").read_text())
-    assert (
-        result["command"] == f"python -m benchmarks.world_stats --seeds 1000-1002 --out {tmp_path}"
-    )
+    assert result["command"] == "python -m benchmarks.world_stats " + " ".join(argv)
     assert set(result["worlds"]) == {"office", "maze"}
     office_stats = result["worlds"]["office"]
     assert office_stats["maps"] == 3 and len(office_stats["per_map"]) == 3
     assert office_stats["stats"]["hallways"]["mean"] == 5.0
     assert "office2.py" in result["reference"]["office"]["source"]
+    block = result["blocks"]["office"][0]
+    pooled = result["blocks_pooled"]["office"]
+    assert block["seeds"] == [1500, 1501] and pooled["maps"] == 2
+    assert pooled["hallway_loops"]["mean"] == block["means"]["hallway_loops"]
     page = (tmp_path / "worlds.md").read_text()
     assert "| hallway_loops |" in page and "reference office2.py" in page
+    assert "### How much a 100-map mean varies: office" in page
     assert page in capsys.readouterr().out
+    assert world_stats.main(["--seeds", "1000", "--blocks", "", "--out", str(tmp_path)]) == 0
+    assert "blocks" not in json.loads((tmp_path / "worlds.json").read_text())
     with pytest.raises(SystemExit):
         world_stats.main(["--worlds", "castle"])
