@@ -153,6 +153,9 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         max_subgoals: Most subgoals in the LSP search (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         estimator: An estimator object to use instead of loading ``weights`` (tests).
+        correct_low_prob: Scale the kept subgoals' ``P_S`` to sum to 1 for the ordering
+            search when they sum to less (the reference's low-probability correction,
+            :meth:`agents.lsp.SubgoalProps.low_probability_corrected`).
 
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
@@ -170,13 +173,17 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
         estimator: Any = None,
+        correct_low_prob: bool = True,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
+        if not isinstance(correct_low_prob, bool):
+            raise TypeError(f"correct_low_prob must be True or False, got {correct_low_prob!r}")
         if isinstance(max_subgoals, bool) or not isinstance(max_subgoals, int) or max_subgoals < 1:
             raise ValueError(f"max_subgoals must be a positive integer, got {max_subgoals!r}")
         super().__init__(self._assign, inflation_radius_cells)
         self.weights = weights
         self.max_subgoals = max_subgoals
+        self.correct_low_prob = correct_low_prob
         self._estimator = estimator
         self._cache: SubgoalPropertyCache | None = None
         self._seed = 0
@@ -274,7 +281,10 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         between = np.asarray(dist.frontier_to_frontier, dtype=np.float64)
         kept_props = props.subset(kept)
         to_goal = problem.to_goal[kept]
-        result = lsp_costs(to_frontier, to_goal, between, kept_props)
+        search_props = (
+            kept_props.low_probability_corrected() if self.correct_low_prob else kept_props
+        )
+        result = lsp_costs(to_frontier, to_goal, between, search_props)
         return LSPStep(kept, kept_props, to_frontier, to_goal, between, result.cost)
 
 

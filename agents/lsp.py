@@ -149,6 +149,23 @@ class SubgoalProps:
         """Number of subgoals ``m``."""
         return int(self.prob_feasible.shape[0])
 
+    def low_probability_corrected(self) -> SubgoalProps:
+        """These properties with ``P_S`` scaled to sum to 1 when they sum to less.
+
+        The reference LSP's ``do_correct_low_prob`` (RAIL-group-software,
+        ``lsp.core.get_best_expected_cost_and_frontier_list``): when the subgoals' ``P_S``
+        sum to less than 1, the expected cost of an ordering is dominated by touring every
+        subgoal and failing, and small changes of the estimates flip the choice. Scaling
+        them to sum to 1 for the ordering search keeps the choice about where the goal
+        most likely is. Returns ``self`` when the sum is at least 1 or is 0.
+        """
+        total = float(self.prob_feasible.sum())
+        if total >= 1.0 or total <= 0.0:
+            return self
+        return SubgoalProps(
+            np.minimum(self.prob_feasible / total, 1.0), self.success_cost, self.exploration_cost
+        )
+
     def subset(self, indices: Sequence[int] | np.ndarray) -> SubgoalProps:
         """The properties of the subgoals ``indices``, in that order (e.g. a selection)."""
         index = np.asarray(indices, dtype=np.int64)

@@ -67,6 +67,8 @@ class MRLSPAgent(LearnedFrontierAgent):
         max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         estimator: An estimator object instead of loading ``weights`` (tests).
+        correct_low_prob: The low-probability correction, for the LSP step and for the
+            planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
 
     Attributes:
         last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
@@ -86,9 +88,10 @@ class MRLSPAgent(LearnedFrontierAgent):
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
         estimator: Any = None,
+        correct_low_prob: bool = True,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights."""
-        super().__init__(weights, max_subgoals, inflation_radius_cells, estimator)
+        super().__init__(weights, max_subgoals, inflation_radius_cells, estimator, correct_low_prob)
         for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
@@ -101,16 +104,24 @@ class MRLSPAgent(LearnedFrontierAgent):
 
     def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
         n = step.cost.shape[0]
+        if n == 1:
+            # One robot: MR-LSP is LSP (ref): the first subgoal of the best ordering of
+            # the kept subgoals, found exactly rather than sampled.
+            self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
+            return assign_distinct(step.cost)
         picked = interleave_top(step.cost, self.max_planning_subgoals)
         self.last_step, self.last_picked = step, picked
         if picked.size == 0:
             return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        props = step.props.subset(picked)
+        if self.correct_low_prob:
+            props = props.low_probability_corrected()
         seed = (self._seed * 1_000_003 + self._steps) % (2**63)
         decision = plan(
             step.to_frontier[:, picked],
             step.to_goal[picked],
             step.between[np.ix_(picked, picked)],
-            step.props.subset(picked),
+            props,
             samples=self.samples,
             exploration=self.exploration,
             seed=seed,

@@ -315,3 +315,15 @@ def test_sixteen_subgoals_work():
     order = result.orderings[0]
     cost = lsp.ordering_cost(order, robots[0, order[0]], props, goal, between)
     assert cost == pytest.approx(result.cost[0].min(), rel=1e-9)
+
+
+def test_low_probability_correction_scales_p_s_to_sum_to_one():
+    props = SubgoalProps([0.1, 0.3], [5.0, 6.0], [7.0, 8.0])
+    corrected = props.low_probability_corrected()
+    np.testing.assert_allclose(corrected.prob_feasible, [0.25, 0.75])
+    np.testing.assert_array_equal(corrected.success_cost, props.success_cost)
+    np.testing.assert_array_equal(corrected.exploration_cost, props.exploration_cost)
+    # Sums of 1 or more, and all-zero P_S, are left alone.
+    for probs in ([0.6, 0.4], [0.9, 0.8], [0.0, 0.0]):
+        same = SubgoalProps(probs, [1.0, 1.0], [1.0, 1.0])
+        assert same.low_probability_corrected() is same

@@ -1,12 +1,13 @@
-"""MRLSPAgent: interleaved selection, distinct subgoals, determinism, one-robot LSP choice."""
+"""MRLSPAgent: interleaved selection, distinct subgoals, determinism, one robot = LSP."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from agents.lsp import lsp_costs
+from agents.lsa_lsp import LSALSPAgent
 from agents.mrlsp import MRLSPAgent, interleave_top
+from agents.mrlsp_search import plan
 from agents.protocol import TaskInfo
 from mrlsp_env import office_v0
 from mrlsp_env.maps.office import OfficeConfig
@@ -71,44 +72,58 @@ def test_no_two_robots_share_a_subgoal_while_there_are_enough(robots):
     assert checked > 10
 
 
-def test_one_robot_heads_for_lsps_best_first_subgoal():
-    # With one robot MR-LSP's expected cost is LSP's (paper footnote 2): the subgoal it
-    # heads for has the least LSP cost over the subgoals it planned with. PO-UCT with the
-    # reference exploration constant (500 cells) spreads 15,000 samples almost evenly over
-    # actions whose costs differ by a few cells, and a small one can lock onto a good
-    # second best; this test uses 100 cells and 50,000 samples.
-    compared, ratios = 0, []
-    for seed in range(1000, 1012):
-        env = _env(1)
-        observations, _ = env.reset(seed=seed)
+def _decisions(agent, seed):
+    env = _env(1)
+    observations, _ = env.reset(seed=seed)
+    agent.reset(TaskInfo.from_env(env), seed=seed)
+    out = []
+    while env.agents:
+        actions = agent.act(observations)
+        out.append((actions["robot_0"], agent.last_assignment["robot_0"]))
+        observations, *_ = env.step(actions)
+    return out
+
+
+def test_one_robot_makes_exactly_lsps_decisions():
+    # With one robot MR-LSP is LSP (paper footnote 2): the same subgoal and move as
+    # LSA-LSP (which is LSP with one robot) at every step, with no sampling involved.
+    estimator = ConstantEstimator(prob=0.3, success=5.0, exploration=15.0)
+    steps = 0
+    for seed in range(1000, 1008):
+        mrlsp = _decisions(MRLSPAgent(estimator=estimator, samples=100), seed)
+        lsp = _decisions(LSALSPAgent(estimator=estimator), seed)
+        assert mrlsp == lsp, seed
+        steps += len(lsp)
+    assert steps > 50
+
+
+def test_planned_subgoals_get_the_low_probability_correction(monkeypatch):
+    import agents.mrlsp as module
+
+    seen = []
+
+    def spy(*args, **kwargs):
+        seen.append(np.array(args[3].prob_feasible))
+        return plan(*args, **kwargs)
+
+    monkeypatch.setattr(module, "plan", spy)
+    # Two subgoals of P_S 0.3 sum to less than 1: the search sees them scaled to sum 1.
+    for correct in (True, False):
+        seen.clear()
+        env = _env(2)
+        observations, _ = env.reset(seed=1004)
         agent = MRLSPAgent(
-            estimator=ConstantEstimator(prob=0.3, success=5.0, exploration=15.0),
-            exploration=100.0,
-            samples=50_000,
+            estimator=ConstantEstimator(prob=0.3), samples=200, correct_low_prob=correct
         )
         agent.reset(TaskInfo.from_env(env), seed=0)
         while env.agents:
-            actions = agent.act(observations)
-            chosen = agent.last_assignment["robot_0"]
-            if agent.last_decision is not None and chosen is not None and agent.last_costs.size:
-                step, picked = agent.last_step, agent.last_picked
-                exact = lsp_costs(
-                    step.to_frontier[:, picked],
-                    step.to_goal[picked],
-                    step.between[np.ix_(picked, picked)],
-                    step.props.subset(picked),
-                ).cost[0]
-                column = [agent.last_kept_ids[k] for k in picked].index(chosen)
-                ratios.append(exact[column] / exact.min())
-                compared += 1
-                agent.last_decision = None
-            observations, *_ = env.step(actions)
-    assert compared > 10
-    ratios = np.array(ratios)
-    print(f"best in {np.mean(ratios < 1.01):.0%} of {len(ratios)} steps, worst {ratios.max():.3f}")
-    # Mostly LSP's choice; otherwise a near tie (PO-UCT's leaf bound biases close calls).
-    assert np.mean(ratios < 1.01) >= 0.8
-    assert ratios.max() < 1.10
+            observations, *_ = env.step(agent.act(observations))
+        assert seen
+        for probs in seen:
+            if correct:
+                assert probs.sum() == pytest.approx(1.0) or probs.sum() > 1.0
+            else:
+                np.testing.assert_allclose(probs, 0.3)
 
 
 def test_bad_settings():
