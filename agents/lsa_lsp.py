@@ -15,7 +15,9 @@ Each step:
    ``P_S``).
 3. Cost matrix entry ``(i, s)`` = the LSP expected cost of the best ordering of the kept
    subgoals that begins with ``s``, from robot ``i`` (:func:`agents.lsp.lsp_costs`: one
-   exact search per step for the whole team).
+   exact search per step for the whole team). When the kept subgoals' ``P_S`` sum to
+   less than 1 they are scaled to sum to 1 for this search (the reference's
+   low-probability correction; ``correct_low_prob=False`` turns it off).
 4. Robots get distinct subgoals by linear sum assignment
    (:func:`agents.optimistic.assign_distinct`), and the shared navigation layer drives.
 

@@ -9,9 +9,14 @@ robot's panorama, the 12-subgoal selection and every robot's LSP costs):
    ..., robot 0's second, ...), skipping repeats.
 2. PO-UCT over the MR-LSP model (:func:`agents.mrlsp_search.plan`, Rust core): 15,000
    samples, exploration constant 500 cells, seeded per step from the episode seed; the
-   most visited joint action.
+   most visited joint action. The planned subgoals' ``P_S`` get the low-probability
+   correction (scaled to sum to 1 when they sum to less).
 3. The chosen subgoals are re-assigned to the robots by linear sum assignment on
    ``d_i(s) + d_goal(s)``; robots the search left idle get the optimistic choice.
+
+With one robot MR-LSP is LSP (ref): the robot takes the first subgoal of the best
+ordering of the kept subgoals, found exactly as LSA-LSP does, so both make the same
+decisions.
 
 The goal rule ("drive to the goal once it is seen") and blocking come from
 :class:`agents.optimistic.FrontierPlanner`.
