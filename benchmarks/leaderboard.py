@@ -324,7 +324,10 @@ def paired_diffs(
             seeds = sorted(set(ca) & set(cb))
             diffs = [ca[s] - cb[s] for s in seeds]
             mean, se, lo, hi = _mean_ci(diffs)
-            if len(diffs) >= 2 and se > 0:
+            # Differences equal up to rounding have no spread to test (a t test of them
+            # would only measure floating-point noise).
+            spread = se > 1e-9 * max(1.0, max(abs(d) for d in diffs)) if diffs else False
+            if len(diffs) >= 2 and spread:
                 p_value = float(stats.ttest_rel([ca[s] for s in seeds], [cb[s] for s in seeds])[1])
             elif len(diffs) >= 2:  # identical differences: the interval is a point
                 lo = hi = mean
