@@ -157,10 +157,10 @@ def summary_markdown(
     records = bench.load_results(out / bench.RESULTS_FILE)
     config = json.loads((out / bench.CONFIG_FILE).read_text(encoding="utf-8"))
     prefix = os.path.relpath(out, summary_path.parent).replace(os.sep, "/") + "/"
-    cells = leaderboard.cell_stats(records, config)
-    scatters, team_plots = leaderboard.plot_names(cells)
+    board = leaderboard.tables(records, config)
+    scatters, team_plots = leaderboard.plot_names(board.cells)
     body = leaderboard.markdown(
-        records,
+        board,
         config,
         [name for *_, name in scatters],
         team_plots,

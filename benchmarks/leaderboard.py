@@ -326,8 +326,8 @@ def paired_diffs(
             mean, se, lo, hi = _mean_ci(diffs)
             # Differences equal up to rounding have no spread to test (a t test of them
             # would only measure floating-point noise).
-            spread = se > 1e-9 * max(1.0, max(abs(d) for d in diffs)) if diffs else False
-            if len(diffs) >= 2 and spread:
+            spread = len(diffs) >= 2 and se > 1e-9 * max(1.0, *map(abs, diffs))
+            if spread:
                 p_value = float(stats.ttest_rel([ca[s] for s in seeds], [cb[s] for s in seeds])[1])
             elif len(diffs) >= 2:  # identical differences: the interval is a point
                 lo = hi = mean
@@ -395,12 +395,10 @@ def _ratio_text(
     every_episode: bool = False,
 ) -> str:
     cell = cells.get((world, planner, robots))
-    ratio = (
-        math.nan
-        if cell is None
-        else (cell.ratio_all_to_known if every_episode else cell.ratio_to_known)
-    )
-    ours = MISSING if cell is None else fmt(ratio, 3)
+    if cell is None:
+        ours = MISSING
+    else:
+        ours = fmt(cell.ratio_all_to_known if every_episode else cell.ratio_to_known, 3)
     return f"{ours} / {fmt(paper_ratio(world, planner, robots), 3)}"
 
 
@@ -466,9 +464,9 @@ def worst_episodes(
     }
     found: dict[tuple[str, int], list[WorstEpisode]] = {}
     for (world, planner, robots), by_seed in sorted(elapsed.items()):
-        known = elapsed.get((world, KNOWN_MAP, robots), {})
         if planner == KNOWN_MAP:
             continue
+        known = elapsed.get((world, KNOWN_MAP, robots), {})
         for seed, cost in by_seed.items():
             if seed in known:
                 success = succeeded[(world, planner, robots, seed)]
@@ -480,6 +478,33 @@ def worst_episodes(
         ranked = sorted(found[key], key=lambda e: (-e.ratio, e.planner, e.seed))
         out += ranked[:count]
     return out
+
+
+@dataclass(frozen=True)
+class Tables:
+    """Everything a leaderboard page shows, computed once from the records.
+
+    Attributes:
+        cells: :func:`cell_stats`.
+        diffs: :func:`paired_diffs` on the seeds where both planners succeeded.
+        diffs_all: :func:`paired_diffs` over every episode.
+        worst: :func:`worst_episodes`.
+    """
+
+    cells: dict[tuple[str, str, int], CellStats]
+    diffs: list[PairedDiff]
+    diffs_all: list[PairedDiff]
+    worst: list[WorstEpisode]
+
+
+def tables(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | None) -> Tables:
+    """The :class:`Tables` of ``records`` under the run settings ``config``."""
+    return Tables(
+        cell_stats(records, config),
+        paired_diffs(records),
+        paired_diffs(records, every_episode=True, config=config),
+        worst_episodes(records, config),
+    )
 
 
 def _diff_table(diffs: Sequence[PairedDiff]) -> list[str]:
@@ -503,7 +528,7 @@ def _diff_table(diffs: Sequence[PairedDiff]) -> list[str]:
 
 
 def markdown(
-    records: Sequence[Mapping[str, Any]],
+    board: Tables,
     config: Mapping[str, Any],
     plots: Sequence[str],
     team_plots: Mapping[str, str] | None = None,
@@ -517,16 +542,13 @@ def markdown(
     costs.
 
     Args:
-        records: Episode records.
+        board: :func:`tables` of the records.
         config: The run's ``config.json``.
         plots: File names of the scatter plots.
         team_plots: World -> file name of its cost-versus-team-size plot.
         link_prefix: Put before every link (for a copy of the page in another folder).
     """
-    cells = cell_stats(records, config)
-    diffs = paired_diffs(records)
-    diffs_all = paired_diffs(records, every_episode=True, config=config)
-    worst = worst_episodes(records, config)
+    cells, diffs, diffs_all, worst = board.cells, board.diffs, board.diffs_all, board.worst
     team_plots = team_plots or {}
     small = bool(config.get("small_worlds"))
     lines = [
@@ -986,9 +1008,8 @@ def write_all(
         The files written.
     """
     out = Path(out)
-    cells = cell_stats(records, config)
-    diffs = paired_diffs(records)
-    diffs_all = paired_diffs(records, every_episode=True, config=config)
+    board = tables(records, config)
+    cells = board.cells
     written = []
     scatters, team_plots = plot_names(cells)
     for world, a, b, name in scatters:
@@ -997,10 +1018,12 @@ def write_all(
         written.append(atomic_write_bytes(out / name, team_size_png(cells, world)))
     plots = [name for *_, name in scatters]
     written.append(
-        atomic_write_text(out / "LEADERBOARD.md", markdown(records, config, plots, team_plots))
+        atomic_write_text(out / "LEADERBOARD.md", markdown(board, config, plots, team_plots))
     )
     written.append(atomic_write_text(out / "leaderboard.csv", csv_text(cells)))
-    written.append(atomic_write_text(out / "paired.csv", paired_csv_text(diffs, diffs_all)))
+    written.append(
+        atomic_write_text(out / "paired.csv", paired_csv_text(board.diffs, board.diffs_all))
+    )
     now = {
         "commit": _git_commit(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

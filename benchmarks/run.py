@@ -51,7 +51,7 @@ from benchmarks.backends import BACKENDS, check_backend, map_unordered
 from benchmarks.diagnostics import EpisodeTrace
 from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps import generator_version, small_config
+from mrlsp_env.maps import generator_version, small_config, version_mismatch
 from mrlsp_env.maps.__main__ import parse_seeds
 
 log = logging.getLogger("benchmarks.run")
@@ -378,14 +378,14 @@ def check_config(out: Path, config: Mapping[str, Any]) -> None:
     path = out / CONFIG_FILE
     if path.exists():
         stored = json.loads(path.read_text(encoding="utf-8"))
-        stored_versions = stored.get("world_versions", {w: 1 for w in stored.get("env", {})})
-        if stored_versions != config.get("world_versions", stored_versions):
-            raise ValueError(
-                f"{out} holds results played on worlds of generator versions "
-                f"{json.dumps(stored_versions, sort_keys=True)}, but this code generates "
-                f"{json.dumps(config['world_versions'], sort_keys=True)}; the worlds differ, "
-                "so use another --out (results of different worlds are never mixed)"
-            )
+        stored_versions = stored.get("world_versions", {})
+        for world in sorted(set(stored.get("env", {})) & set(config.get("world_versions", {}))):
+            why = version_mismatch(world, stored_versions.get(world))
+            if why:
+                raise ValueError(
+                    f"{out} holds results {why}, so use another --out (results of"
+                    " different worlds are never mixed)"
+                )
         if stored != json.loads(json.dumps(config)):
             raise ValueError(
                 f"{out} holds results of other settings:\n  stored {json.dumps(stored)}\n"

@@ -94,3 +94,22 @@ def test_page_leads_with_every_episode_tables(tmp_path):
     header = (tmp_path / "leaderboard.csv").read_text().splitlines()[0]
     assert header.endswith("median_cost_all_m,median_cost_m,ratio_all_to_known")
     assert not math.isnan(leaderboard.cell_stats(RECORDS)[("office", "b", 2)].ratio_all_to_known)
+
+
+def test_a_results_folder_of_other_worlds_is_refused(tmp_path, monkeypatch):
+    import json
+
+    from benchmarks import run as bench
+    from mrlsp_env import maps
+
+    config = bench.run_config(bench.parse_settings([]))
+    assert config["world_versions"] == dict(maps.GENERATOR_VERSIONS)
+    bench.check_config(tmp_path, config)
+    bench.check_config(tmp_path, config)  # the same settings resume
+    # A folder written before versions were recorded holds generator-1 worlds.
+    stored = {k: v for k, v in config.items() if k != "world_versions"}
+    (tmp_path / "config.json").write_text(json.dumps(stored))
+    monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 2)
+    with pytest.raises(ValueError, match="office worlds of generator version 1.*never mixed"):
+        bench.check_config(tmp_path, bench.run_config(bench.parse_settings([])))
+    assert json.loads((tmp_path / "config.json").read_text()) == stored

@@ -121,16 +121,16 @@ def world_header(world: str) -> dict[str, Any]:
 
 def _check_world_version(path: Path, payload: dict[str, Any]) -> None:
     """Refuse weights trained on worlds of another generator version (files without one: 1)."""
-    from mrlsp_env.maps import GENERATOR_VERSIONS
+    from mrlsp_env.maps import GENERATOR_VERSIONS, version_mismatch
 
-    world = payload.get("world")
-    current = GENERATOR_VERSIONS.get(str(world))
-    stored = payload.get("world_version", 1)
-    if current is not None and stored != current:
-        raise CheckpointError(
-            f"{path} was trained on {world} worlds of generator version {stored}, but this "
-            f"code generates version {current}; the worlds differ, so retrain on the new worlds"
-        )
+    world = str(payload.get("world"))
+    why = (
+        version_mismatch(world, payload.get("world_version"))
+        if world in GENERATOR_VERSIONS
+        else None
+    )
+    if why:
+        raise CheckpointError(f"{path} was {why}, so retrain on the new worlds")
 
 
 def save_checkpoint(

@@ -383,16 +383,13 @@ def check_world_version(path: str | os.PathLike[str], settings: Mapping[str, Any
 
     Manifests written before versions were recorded count as version 1.
     """
-    from mrlsp_env.maps import generator_version
+    from mrlsp_env.maps import version_mismatch
 
-    world = settings.get("world")
-    stored = int(settings.get("world_version", 1))
-    current = generator_version(str(world))
-    if stored != current:
+    why = version_mismatch(str(settings.get("world")), settings.get("world_version"))
+    if why:
         raise ValueError(
-            f"{path}: this data set was made from {world} worlds of generator version "
-            f"{stored}, but this code generates version {current}; the worlds differ, so "
-            "regenerate it with `python -m agents.learning.generate` into a new folder"
+            f"{path}: this data set was {why}, so regenerate it with"
+            " `python -m agents.learning.generate` into a new folder"
         )
 
 

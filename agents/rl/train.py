@@ -401,21 +401,21 @@ def check_run_worlds(out: Path, world: str, resume: bool) -> None:
             version 1); nothing is loaded.
     """
     from mrlsp_env.io import atomic_write_json
-    from mrlsp_env.maps import generator_version
+    from mrlsp_env.maps import generator_version, version_mismatch
 
-    now = {"world": world, "world_version": generator_version(world)}
     path = out / WORLDS_FILE
     if not resume:
-        atomic_write_json(path, now)
+        atomic_write_json(path, {"world": world, "world_version": generator_version(world)})
         return
     stored = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
-    stored = {"world": stored.get("world", world), "world_version": stored.get("world_version", 1)}
-    if stored != now:
+    if stored.get("world", world) != world:
         raise ValueError(
-            f"--resume: {out} was trained on {stored['world']} worlds of generator version "
-            f"{stored['world_version']}, but this run would train on {world} worlds of version "
-            f"{now['world_version']}; the worlds differ, so start a new run in another --out"
+            f"--resume: {out} was trained on {stored['world']} worlds, but this run would"
+            f" train on {world} worlds; start a new run in another --out"
         )
+    why = version_mismatch(world, stored.get("world_version"))
+    if why:
+        raise ValueError(f"--resume: {out} was {why}, so start a new run in another --out")
 
 
 def train(args: TrainArgs) -> dict[str, Any]:

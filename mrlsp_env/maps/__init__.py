@@ -18,6 +18,7 @@ from mrlsp_env.maps.world import (
     Semantic,
     World,
     generator_version,
+    version_mismatch,
 )
 
 WORLD_KINDS: tuple[str, ...] = ("office", "maze")
@@ -56,4 +57,5 @@ __all__ = [
     "maze",
     "office",
     "small_config",
+    "version_mismatch",
 ]

@@ -45,6 +45,29 @@ def generator_version(kind: str) -> int:
         ) from None
 
 
+def version_mismatch(kind: str, stored: int | None) -> str | None:
+    """Why something made from ``kind`` worlds of generator ``stored`` does not fit, or None.
+
+    Args:
+        kind: World kind.
+        stored: The generator version it was made from; ``None`` (written before versions
+            were recorded) counts as 1.
+
+    Returns:
+        ``None`` when ``stored`` is the current version, else a clause for an error
+        message: ``"made from office worlds of generator version 1, but this code
+        generates version 2; the worlds differ"``.
+    """
+    stored = 1 if stored is None else int(stored)
+    current = generator_version(kind)
+    if stored == current:
+        return None
+    return (
+        f"made from {kind} worlds of generator version {stored}, but this code generates"
+        f" version {current}; the worlds differ"
+    )
+
+
 class Semantic(enum.IntEnum):
     """Semantic class of a cell of the true map."""
 
