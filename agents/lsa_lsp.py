@@ -9,21 +9,36 @@ Each step:
    is evaluated once by the robot closest to it: its panorama rolled to the subgoal and
    the subgoal and goal positions (:func:`agents.learning.features.subgoal_inputs`) go
    through the network, all new subgoals of the step in one batch. A frontier keeps its
-   ``P_S``, ``R_S``, ``R_E`` while its cells are unchanged.
-2. At most 12 subgoals are kept (:func:`agents.lsp.select_subgoals`: drop ``P_S = 0``, the
-   2 with smallest ``d + d_goal`` over the team's closest robot, then by decreasing
-   ``P_S``).
+   ``P_S``, ``R_S``, ``R_E`` while its cells are unchanged. A new frontier that merges
+   several frontiers of the previous step (its lineage parents,
+   :func:`agents.commitment.frontier_parents`) leads to the goal if any of them did, so
+   it takes the properties of the parent with the highest ``P_S`` when that exceeds the
+   network's estimate (the reference copies the nearest parent's properties only until
+   the network has run; this rule keeps what the parents knew). ``R_E`` is at least
+   ``min_exploration_cost`` (default two moves: one past the frontier and one back).
+2. At most 12 subgoals are kept (:func:`agents.lsp.select_subgoals`: drop ``P_S = 0``,
+   the robots' committed subgoals, the 2 with smallest ``d + d_goal`` over the team's
+   closest robot, then by decreasing ``P_S``).
 3. Cost matrix entry ``(i, s)`` = the LSP expected cost of the best ordering of the kept
    subgoals that begins with ``s``, from robot ``i`` (:func:`agents.lsp.lsp_costs`: one
    exact search per step for the whole team). When the kept subgoals' ``P_S`` sum to
    less than 1 they are scaled to sum to 1 for this search (the reference's
    low-probability correction; ``correct_low_prob=False`` turns it off).
 4. Robots get distinct subgoals by linear sum assignment
-   (:func:`agents.optimistic.assign_distinct`), and the shared navigation layer drives.
+   (:func:`agents.optimistic.assign_distinct`). Each robot is committed to the frontier
+   it was last sent to, followed through lineage (:class:`agents.commitment.Commitments`):
+   the team keeps those subgoals unless the best assignment is cheaper by more than
+   ``commit_margin`` cells in total. One robot (LSP): costs within ``tie_tolerance`` of
+   the least are ties, settled by the least distance (:func:`agents.commitment.lsp_choice`).
+5. A limit-cycle watchdog (:class:`agents.commitment.LimitCycleWatchdog`) holds the
+   targets while the team map is unchanged and a robot returns to a cell it left; the
+   episode's ``planner_stats`` count how often (``watchdog_triggers``).
 
-The goal, unreachable-frontier and blocking rules are those of every frontier planner
-(:class:`agents.optimistic.FrontierPlanner`). If no subgoal has ``P_S > 0`` the step falls
-back to the optimistic cost ``d_i(s) + d_goal(s)``.
+``tie_tolerance=None, commit_margin=None, lineage=False, min_exploration_cost=0,
+watchdog_window=None`` is the reference planner. The goal, unreachable-frontier and
+blocking rules are those of every frontier planner
+(:class:`agents.optimistic.FrontierPlanner`); the shared navigation layer drives. If no
+subgoal has ``P_S > 0`` the step falls back to the optimistic cost ``d_i(s) + d_goal(s)``.
 """
 
 from __future__ import annotations
@@ -37,6 +52,15 @@ from typing import Any
 
 import numpy as np
 
+from agents.commitment import (
+    DEFAULT_COMMIT_MARGIN,
+    DEFAULT_TIE_TOLERANCE,
+    LINEAGE_MAX_DIST_M,
+    Commitments,
+    LimitCycleWatchdog,
+    frontier_parents,
+    lsp_choice,
+)
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.lsp import SubgoalProps, lsp_costs, select_subgoals
 from agents.optimistic import AssignmentProblem, FrontierAgent, assign_distinct
@@ -68,6 +92,7 @@ class SubgoalPropertyCache:
 
     Attributes:
         evaluated: Frontiers evaluated so far.
+        inherited: Merged frontiers that took a parent's properties.
         inference_s: Seconds spent in the network (and input preparation).
         inference_steps: Steps that evaluated at least one frontier.
     """
@@ -78,11 +103,23 @@ class SubgoalPropertyCache:
         self.image_shape = image_shape
         self._props: dict[int, tuple[float, float, float]] = {}
         self.evaluated = 0
+        self.inherited = 0
         self.inference_s = 0.0
         self.inference_steps = 0
 
-    def props(self, problem: AssignmentProblem) -> SubgoalProps:
-        """Properties of ``problem.frontiers``, evaluating the new ones now."""
+    def props(
+        self,
+        problem: AssignmentProblem,
+        parents: dict[int, tuple[tuple[int, float], ...]] | None = None,
+    ) -> SubgoalProps:
+        """Properties of ``problem.frontiers``, evaluating the new ones now.
+
+        Args:
+            problem: The step's candidates.
+            parents: Lineage of the new frontiers (:func:`agents.commitment.frontier_parents`);
+                a frontier with two or more evaluated parents (a merge) takes the
+                properties of the one with the highest ``P_S`` if that exceeds its own.
+        """
         frontiers = problem.frontiers
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
         if new:
@@ -106,11 +143,17 @@ class SubgoalPropertyCache:
                 np.concatenate(images), np.concatenate(positions)
             )
             for j, k in enumerate(order):
-                self._props[int(frontiers[k].id)] = (
-                    float(prob[j]),
-                    float(success[j]),
-                    float(exploration[j]),
-                )
+                fid = int(frontiers[k].id)
+                own = (float(prob[j]), float(success[j]), float(exploration[j]))
+                known = [
+                    self._props[p] for p, _ in (parents or {}).get(fid, ()) if p in self._props
+                ]
+                if len(known) >= 2:
+                    best = max(known, key=lambda v: v[0])
+                    if best[0] > own[0]:
+                        own = best
+                        self.inherited += 1
+                self._props[fid] = own
             self.evaluated += len(order)
             self.inference_steps += 1
             self.inference_s += time.perf_counter() - started
@@ -142,12 +185,12 @@ class LSPStep:
 
 
 class LearnedFrontierAgent(FrontierAgent, abc.ABC):
-    """What the learned planners share: weights, property cache, LSP step.
+    """What the learned planners share: weights, property cache, LSP step, commitment.
 
     Driving, the goal rule and ``last_assignment``/``last_candidates`` come from
     :class:`~agents.optimistic.FrontierAgent`, whose assignment rule is :meth:`_assign`.
-    Subclasses set ``name`` and implement ``_choose(problem, step) -> int64[n]`` (the
-    kept-subgoal column of each robot, -1 for none).
+    Subclasses set ``name`` and implement ``_choose(problem, step, committed) -> int64[n]``
+    (the kept-subgoal column of each robot, -1 for none).
 
     Args:
         weights: ``"office"``/``"maze"`` (shipped weights), a checkpoint path, or ``None``
@@ -158,11 +201,25 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         correct_low_prob: Scale the kept subgoals' ``P_S`` to sum to 1 for the ordering
             search when they sum to less (the reference's low-probability correction,
             :meth:`agents.lsp.SubgoalProps.low_probability_corrected`).
+        tie_tolerance: Expected costs within this of the least are ties, settled by the
+            least travel distance [cells]; ``None``: the reference rule.
+        commit_margin: A robot leaves its committed subgoal only for a plan cheaper by
+            more than this [cells]; ``None``: no commitment (the reference).
+        lineage: Follow frontiers through merges and splits (commitment and property
+            inheritance); ``False``: a changed frontier is a new one.
+        min_exploration_cost: Floor on ``R_E`` [cells]; ``None``: two moves
+            (``2 * task.step_cells``); ``0``: none (the reference).
+        watchdog_window: Steps of unchanged map after which a return to a cell freezes
+            the targets (:class:`~agents.commitment.LimitCycleWatchdog`); ``None``: off.
 
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
         last_costs: The last step's LSP cost matrix ``[robots, kept subgoals]``.
         last_kept_ids: Frontier ids of its columns.
+        last_kept_commitment: Whether the last step kept the committed subgoals over a
+            cheaper plan.
+        last_parents: ``{frontier id: parent ids}`` of the frontiers new in the last
+            step (their lineage, :func:`agents.commitment.frontier_parents`).
     """
 
     name = "learned"
@@ -176,23 +233,59 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         inflation_radius_cells: float = 1.0,
         estimator: Any = None,
         correct_low_prob: bool = True,
+        tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
+        commit_margin: float | None = DEFAULT_COMMIT_MARGIN,
+        lineage: bool = True,
+        min_exploration_cost: float | None = None,
+        watchdog_window: int | None = 8,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
-        if not isinstance(correct_low_prob, bool):
-            raise TypeError(f"correct_low_prob must be True or False, got {correct_low_prob!r}")
+        for name, flag in (("correct_low_prob", correct_low_prob), ("lineage", lineage)):
+            if not isinstance(flag, bool):
+                raise TypeError(f"{name} must be True or False, got {flag!r}")
         if isinstance(max_subgoals, bool) or not isinstance(max_subgoals, int) or max_subgoals < 1:
             raise ValueError(f"max_subgoals must be a positive integer, got {max_subgoals!r}")
+        for name, value in (
+            ("tie_tolerance", tie_tolerance),
+            ("commit_margin", commit_margin),
+            ("min_exploration_cost", min_exploration_cost),
+        ):
+            if value is not None and (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not np.isfinite(value)
+                or value < 0
+            ):
+                raise ValueError(
+                    f"{name} must be None or a finite number >= 0 [cells], got {value!r}"
+                )
+        if watchdog_window is not None:
+            LimitCycleWatchdog(watchdog_window)  # checks it
         super().__init__(self._assign, inflation_radius_cells)
         self.weights = weights
         self.max_subgoals = max_subgoals
         self.correct_low_prob = correct_low_prob
+        self.tie_tolerance = None if tie_tolerance is None else float(tie_tolerance)
+        self.commit_margin = None if commit_margin is None else float(commit_margin)
+        self.lineage = lineage
+        self.min_exploration_cost = min_exploration_cost
+        self.watchdog_window = watchdog_window
         self._estimator = estimator
         self._cache: SubgoalPropertyCache | None = None
+        self._commit = Commitments()
+        self._watchdog: LimitCycleWatchdog | None = None
+        self._floor = 0.0
+        self._lineage_step = -1
+        self._parents: dict[int, tuple[tuple[int, float], ...]] = {}
+        self._freeze_now = False
+        self._keeps = 0
+        self._decisions = 0
         self._seed = 0
         self._steps = 0
         self.last_props: dict[int, tuple[float, float, float]] = {}
         self.last_costs = np.zeros((0, 0))
         self.last_kept_ids: list[int] = []
+        self.last_kept_commitment = False
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
         """Start an episode (``world`` must be None: the planner sees only observations).
@@ -214,20 +307,38 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
             estimator = _estimator(source)
         super().reset(task, None, seed)
         self._cache = SubgoalPropertyCache(estimator)
+        self._commit = Commitments()
+        self._watchdog = (
+            None if self.watchdog_window is None else LimitCycleWatchdog(self.watchdog_window)
+        )
+        self._floor = (
+            2.0 * task.step_cells
+            if self.min_exploration_cost is None
+            else float(self.min_exploration_cost)
+        )
+        self._max_dist = LINEAGE_MAX_DIST_M / task.resolution_m
+        self._lineage_step = -1
+        self._parents = {}
+        self._keeps = 0
+        self._decisions = 0
         self._seed = 0 if seed is None else int(seed)
         self._steps = 0
 
     @property
     def stats(self) -> dict[str, float]:
-        """Episode statistics: frontiers evaluated and network time per evaluating step."""
+        """Episode statistics: network use, commitment and watchdog counts."""
         cache = self._cache
         if cache is None:
             return {}
         steps = max(cache.inference_steps, 1)
         return {
             "subgoals_evaluated": cache.evaluated,
+            "subgoals_inherited": cache.inherited,
             "inference_steps": cache.inference_steps,
             "inference_ms_per_step": 1e3 * cache.inference_s / steps,
+            "decisions": self._decisions,
+            "commitment_keeps": self._keeps,
+            "watchdog_triggers": 0 if self._watchdog is None else self._watchdog.triggers,
         }
 
     def act(self, observations: dict[str, dict]) -> dict[str, int]:
@@ -236,30 +347,108 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         self._steps += 1
         return actions
 
+    @property
+    def last_parents(self) -> dict[int, tuple[int, ...]]:
+        """``{frontier id: parent ids}`` of the frontiers new in the last step."""
+        return {fid: tuple(p for p, _ in near) for fid, near in self._parents.items()}
+
+    def _new_step(self, problem: AssignmentProblem) -> None:
+        """Once per :meth:`act`: lineage of the new frontiers and the watchdog's look."""
+        if self._lineage_step == self._steps:
+            return
+        self._lineage_step = self._steps
+        self._parents = (
+            frontier_parents(problem.previous_frontiers, problem.all_frontiers, self._max_dist)
+            if self.lineage
+            else {}
+        )
+        view = problem.view
+        self._freeze_now = self._watchdog is not None and self._watchdog.observe(
+            view.known, view.agents, view.cells
+        )
+
     def _assign(self, problem: AssignmentProblem) -> np.ndarray:
         n, m = problem.to_frontier.shape
+        self._new_step(problem)
+        agents = problem.view.agents
         if m == 0:
             return np.full(n, -1, dtype=np.int64)
-        step = self._lsp_step(problem)
+        ids = [int(f.id) for f in problem.frontiers]
+        watchdog = self._watchdog
+        if watchdog is not None and watchdog.frozen is not None:
+            held = Commitments(dict(watchdog.frozen)).resolve(agents, ids, self._parents)
+            if (held >= 0).all():
+                return held
+            watchdog.frozen = None  # a held target is gone or blocked: plan again
+        committed = (
+            self._commit.resolve(agents, ids, self._parents)
+            if self.commit_margin is not None
+            else np.full(n, -1, dtype=np.int64)
+        )
+        self._decisions += 1
+        self.last_kept_commitment = False
+        step = self._lsp_step(problem, committed)
         if step is None:
             self.last_costs = np.zeros((n, 0))
             self.last_kept_ids = []
-            return assign_distinct(problem.to_frontier + problem.to_goal[None, :])
-        self.last_costs = step.cost
-        self.last_kept_ids = [int(problem.frontiers[k].id) for k in step.kept]
-        columns = self._choose(problem, step)
-        return np.where(columns >= 0, step.kept[np.maximum(columns, 0)], -1).astype(np.int64)
+            columns = assign_distinct(problem.to_frontier + problem.to_goal[None, :])
+        else:
+            self.last_costs = step.cost
+            self.last_kept_ids = [ids[k] for k in step.kept]
+            position = {int(k): j for j, k in enumerate(step.kept)}
+            kept_committed = np.array([position.get(int(c), -1) for c in committed], dtype=np.int64)
+            chosen = self._choose(problem, step, kept_committed)
+            columns = np.where(chosen >= 0, step.kept[np.maximum(chosen, 0)], -1).astype(np.int64)
+        if self.last_kept_commitment:
+            self._keeps += 1
+        targets = [ids[c] if c >= 0 else None for c in columns]
+        self._commit.update(agents, targets)
+        if self._freeze_now and all(t is not None for t in targets):
+            assert watchdog is not None
+            watchdog.freeze(dict(zip(agents, targets, strict=True)))
+            self._freeze_now = False
+        return columns
 
     @abc.abstractmethod
-    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
-        """The kept-subgoal column of each robot (-1: none)."""
+    def _choose(
+        self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
+    ) -> np.ndarray:
+        """The kept-subgoal column of each robot (-1: none); ``committed`` likewise."""
 
-    def _lsp_step(self, problem: AssignmentProblem) -> LSPStep | None:
+    def _lsp_choose(self, step: LSPStep, committed: np.ndarray) -> np.ndarray:
+        """LSA-LSP's rule: assignment on the LSP costs, held by commitment (LSP: one robot)."""
+        cost = step.cost
+        n = cost.shape[0]
+        if n == 1:
+            column, kept = lsp_choice(
+                cost[0],
+                step.to_frontier[0],
+                int(committed[0]),
+                self.tie_tolerance,
+                self.commit_margin,
+            )
+            self.last_kept_commitment = kept and column != int(np.argmin(cost[0]))
+            return np.array([column], dtype=np.int64)
+        best = assign_distinct(cost)
+        if self.commit_margin is None or not (committed >= 0).any():
+            return best
+        keep = _assign_around(cost, committed)
+        if _total(cost, keep) <= _total(cost, best) + self.commit_margin:
+            self.last_kept_commitment = not np.array_equal(keep, best)
+            return keep
+        return best
+
+    def _lsp_step(self, problem: AssignmentProblem, committed: np.ndarray) -> LSPStep | None:
         """Properties, the 12-subgoal selection and the team's LSP costs; None if no P_S > 0."""
         from mrlsp_env import subgoals
 
         assert self._cache is not None
-        props = self._cache.props(problem)
+        props = self._cache.props(problem, self._parents)
+        props = SubgoalProps(
+            props.prob_feasible,
+            props.success_cost,
+            np.maximum(props.exploration_cost, self._floor),
+        )
         self.last_props = {
             int(f.id): (
                 float(props.prob_feasible[k]),
@@ -270,7 +459,11 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         }
         first = problem.to_frontier.min(axis=0)
         kept = select_subgoals(
-            props.prob_feasible, first, problem.to_goal, max_subgoals=self.max_subgoals
+            props.prob_feasible,
+            first,
+            problem.to_goal,
+            max_subgoals=self.max_subgoals,
+            required=committed[committed >= 0],
         )
         if kept.size == 0:
             return None
@@ -290,6 +483,39 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         return LSPStep(kept, kept_props, to_frontier, to_goal, between, result.cost)
 
 
+def _total(cost: np.ndarray, columns: np.ndarray) -> float:
+    """Total cost of an assignment; ``inf`` if a robot with a finite option has none."""
+    total = 0.0
+    for i, c in enumerate(columns):
+        if c >= 0:
+            total += float(cost[i, c])
+        elif np.isfinite(cost[i]).any():
+            return float("inf")
+    return total
+
+
+def _assign_around(cost: np.ndarray, committed: np.ndarray) -> np.ndarray:
+    """Committed robots keep their columns; the others are assigned among the rest."""
+    cost = np.asarray(cost, dtype=np.float64)
+    out = np.where(
+        (committed >= 0) & np.isfinite(cost[np.arange(len(committed)), np.maximum(committed, 0)]),
+        committed,
+        -1,
+    )
+    free_rows = np.flatnonzero(out < 0)
+    if free_rows.size == 0:
+        return out.astype(np.int64)
+    taken = set(int(c) for c in out if c >= 0)
+    rest = np.array([c for c in range(cost.shape[1]) if c not in taken], dtype=np.int64)
+    if rest.size >= free_rows.size:
+        sub = assign_distinct(cost[np.ix_(free_rows, rest)])
+        out[free_rows] = np.where(sub >= 0, rest[np.maximum(sub, 0)], -1)
+    else:
+        sub = assign_distinct(cost[free_rows])
+        out[free_rows] = sub
+    return out.astype(np.int64)
+
+
 class LSALSPAgent(LearnedFrontierAgent):
     """Learned LSA baseline (LSP costs + linear sum assignment); LSP with one robot.
 
@@ -298,5 +524,7 @@ class LSALSPAgent(LearnedFrontierAgent):
 
     name = "lsa_lsp"
 
-    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
-        return assign_distinct(step.cost)
+    def _choose(
+        self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
+    ) -> np.ndarray:
+        return self._lsp_choose(step, committed)

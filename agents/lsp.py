@@ -290,13 +290,15 @@ def select_subgoals(
     frontier_to_goal: Sequence[float] | np.ndarray,
     max_subgoals: int = 12,
     num_cheapest: int = 2,
+    required: Sequence[int] | np.ndarray = (),
 ) -> np.ndarray:
     """The subgoals LSP searches over (DESIGN.md section 6; the authors' rule).
 
-    Subgoals with ``P_S <= 0`` are dropped; of the rest, the ``num_cheapest`` with the
-    smallest ``first_distance + frontier_to_goal`` are kept, then the others by decreasing
-    ``P_S`` until there are ``max_subgoals``. Ties go to the lower index. Unreachable
-    subgoals (``inf``) count as the most expensive.
+    Subgoals with ``P_S <= 0`` are dropped; of the rest, the ``required`` ones (the robots'
+    committed subgoals) are kept first, then the ``num_cheapest`` with the smallest
+    ``first_distance + frontier_to_goal``, then the others by decreasing ``P_S`` until there
+    are ``max_subgoals``. Ties go to the lower index. Unreachable subgoals (``inf``) count
+    as the most expensive.
 
     Args:
         prob_feasible: ``float64[m]`` ``P_S`` of each subgoal, in ``[0, 1]``.
@@ -304,6 +306,8 @@ def select_subgoals(
         frontier_to_goal: ``float64[m]`` distance from each subgoal to the goal [cells].
         max_subgoals: Most subgoals kept, ``>= 1``.
         num_cheapest: Subgoals kept for being cheap, ``0 <= num_cheapest <= max_subgoals``.
+        required: Indices kept before the others (if ``P_S > 0``; at most
+            ``max_subgoals`` of them count).
 
     Returns:
         ``int64[k]`` the kept subgoals' indices in increasing order, ``k <= max_subgoals``.
@@ -332,11 +336,18 @@ def select_subgoals(
             raise ValueError(f"{name} must be >= 0 [cells] (inf: unreachable), got {values}")
     if np.isnan(prob).any() or (prob < 0).any() or (prob > 1).any():
         raise ValueError(f"prob_feasible must be in [0, 1], got {prob}")
+    must = np.asarray(required, dtype=np.int64).reshape(-1)
+    if ((must < 0) | (must >= m)).any():
+        raise ValueError(f"required must hold subgoal indices in [0, {m}), got {must}")
     candidates = np.flatnonzero(prob > 0)
+    must = np.array(
+        [k for k in dict.fromkeys(must.tolist()) if prob[k] > 0][:max_subgoals], dtype=np.int64
+    )
     # Stable sorts over increasing indices break ties by index.
-    by_cost = candidates[np.argsort((first + goal)[candidates], kind="stable")]
-    cheapest = by_cost[:num_cheapest]
-    rest = np.setdiff1d(candidates, cheapest)
+    others = np.setdiff1d(candidates, must)
+    by_cost = others[np.argsort((first + goal)[others], kind="stable")]
+    cheapest = by_cost[: max(0, min(num_cheapest, max_subgoals - must.size))]
+    rest = np.setdiff1d(others, cheapest)
     by_prob = rest[np.argsort(-prob[rest], kind="stable")]
-    chosen = np.concatenate([cheapest, by_prob[: max_subgoals - cheapest.size]])
+    chosen = np.concatenate([must, cheapest, by_prob[: max_subgoals - must.size - cheapest.size]])
     return np.sort(chosen).astype(np.int64)

@@ -7,15 +7,24 @@ robot's panorama, the 12-subgoal selection and every robot's LSP costs):
 1. At most 7 subgoals (ref): each robot's LSP top 7 (by the cost of the best ordering
    that begins with the subgoal), interleaved by rank (robot 0's best, robot 1's best,
    ..., robot 0's second, ...), skipping repeats.
+   The robots' committed subgoals (followed through frontier lineage) come first.
 2. PO-UCT over the MR-LSP model (:func:`agents.mrlsp_search.plan`, Rust core): 15,000
-   samples, exploration constant 500 cells, seeded per step from the episode seed; the
-   most visited joint action. The planned subgoals' ``P_S`` get the low-probability
-   correction (scaled to sum to 1 when they sum to less).
-3. The chosen subgoals are re-assigned to the robots by linear sum assignment on
-   ``d_i(s) + d_goal(s)``; robots the search left idle get the optimistic choice.
+   samples, exploration constant 500 cells, seeded per step from the episode seed. The
+   planned subgoals' ``P_S`` get the low-probability correction (scaled to sum to 1
+   when they sum to less).
+3. The joint action, from the root's per-action means
+   (:func:`agents.commitment.choose_root_action`): the committed subgoals are kept if
+   the best action that keeps them is within ``commit_margin`` cells of the best mean;
+   otherwise the actions within ``tie_tolerance`` of the best mean are ties, settled by
+   the least total distance. (``tie_tolerance=None, commit_margin=None``: the most
+   visited action, as the reference.)
+4. A newly chosen plan's subgoals are re-assigned to the robots by linear sum assignment
+   on ``d_i(s) + d_goal(s)`` (ref); a kept plan keeps its robots. Robots the search left
+   idle get the optimistic choice.
 
-With one robot MR-LSP is LSP (ref): the robot takes the first subgoal of the best
-ordering of the kept subgoals, found exactly as LSA-LSP does, so both make the same
+With one robot MR-LSP is LSP (ref): the robot's subgoal comes from the exact LSP costs
+of the kept subgoals, by the same rule as LSA-LSP's
+(:meth:`agents.lsa_lsp.LearnedFrontierAgent._lsp_choose`), so both make the same
 decisions.
 
 The goal rule ("drive to the goal once it is seen") and blocking come from
@@ -30,6 +39,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from agents.commitment import DEFAULT_COMMIT_MARGIN, DEFAULT_TIE_TOLERANCE, choose_root_action
 from agents.lsa_lsp import LearnedFrontierAgent, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
 from agents.optimistic import AssignmentProblem, assign_distinct
@@ -74,6 +84,12 @@ class MRLSPAgent(LearnedFrontierAgent):
         estimator: An estimator object instead of loading ``weights`` (tests).
         correct_low_prob: The low-probability correction, for the LSP step and for the
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
+        tie_tolerance: Tie width of the decision rule [cells] (``None``: most visited).
+        commit_margin: Commitment margin [cells] (``None``: no commitment).
+        lineage: Follow frontiers through merges and splits.
+        min_exploration_cost: Floor on ``R_E`` [cells] (``None``: two moves).
+        watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
+            These five are :class:`~agents.lsa_lsp.LearnedFrontierAgent`'s.
 
     Attributes:
         last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
@@ -94,9 +110,25 @@ class MRLSPAgent(LearnedFrontierAgent):
         inflation_radius_cells: float = 1.0,
         estimator: Any = None,
         correct_low_prob: bool = True,
+        tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
+        commit_margin: float | None = DEFAULT_COMMIT_MARGIN,
+        lineage: bool = True,
+        min_exploration_cost: float | None = None,
+        watchdog_window: int | None = 8,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights."""
-        super().__init__(weights, max_subgoals, inflation_radius_cells, estimator, correct_low_prob)
+        super().__init__(
+            weights,
+            max_subgoals,
+            inflation_radius_cells,
+            estimator,
+            correct_low_prob,
+            tie_tolerance=tie_tolerance,
+            commit_margin=commit_margin,
+            lineage=lineage,
+            min_exploration_cost=min_exploration_cost,
+            watchdog_window=watchdog_window,
+        )
         for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
@@ -107,14 +139,20 @@ class MRLSPAgent(LearnedFrontierAgent):
         self.last_step: LSPStep | None = None
         self.last_picked = np.zeros(0, dtype=np.int64)
 
-    def _choose(self, problem: AssignmentProblem, step: LSPStep) -> np.ndarray:
+    def _choose(
+        self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
+    ) -> np.ndarray:
         n = step.cost.shape[0]
         if n == 1:
-            # One robot: MR-LSP is LSP (ref): the first subgoal of the best ordering of
-            # the kept subgoals, found exactly rather than sampled.
+            # One robot: MR-LSP is LSP (ref): LSA-LSP's rule on the exact LSP costs.
             self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
-            return assign_distinct(step.cost)
-        picked = interleave_top(step.cost, self.max_planning_subgoals)
+            return self._lsp_choose(step, committed)
+        first = [int(c) for c in dict.fromkeys(committed.tolist()) if c >= 0]
+        ranked = interleave_top(step.cost, step.cost.shape[1])
+        picked = np.array(
+            (first + [int(c) for c in ranked if int(c) not in first])[: self.max_planning_subgoals],
+            dtype=np.int64,
+        )
         self.last_step, self.last_picked = step, picked
         if picked.size == 0:
             return assign_distinct(step.to_frontier + step.to_goal[None, :])
@@ -122,8 +160,9 @@ class MRLSPAgent(LearnedFrontierAgent):
         if self.correct_low_prob:
             props = props.low_probability_corrected()
         seed = (self._seed * 1_000_003 + self._steps) % (2**63)
+        distance = step.to_frontier[:, picked]
         decision = plan(
-            step.to_frontier[:, picked],
+            distance,
             step.to_goal[picked],
             step.between[np.ix_(picked, picked)],
             props,
@@ -132,7 +171,29 @@ class MRLSPAgent(LearnedFrontierAgent):
             seed=seed,
         )
         self.last_decision = decision
-        targets = [int(picked[a]) for a in decision.action if a >= 0]
+        if not decision.root_actions:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        position = {int(c): j for j, c in enumerate(picked)}
+        index, kept = choose_root_action(
+            decision.root_actions,
+            decision.values,
+            decision.visits,
+            distance,
+            [position.get(int(c), -1) for c in committed],
+            self.tie_tolerance,
+            self.commit_margin,
+        )
+        action = decision.root_actions[index]
+        if kept:
+            columns = np.array([int(picked[a]) if a >= 0 else -1 for a in action], dtype=np.int64)
+            same = all(
+                int(c) < 0 or int(c) == int(k) for c, k in zip(committed, columns, strict=True)
+            )
+            best = int(np.argmin(np.where(np.isfinite(decision.values), decision.values, np.inf)))
+            self.last_kept_commitment = same and index != best
+            if (columns >= 0).all():
+                return columns
+        targets = [int(picked[a]) for a in action if a >= 0]
         if not targets:
             return assign_distinct(step.to_frontier + step.to_goal[None, :])
         # Re-assign the chosen subgoals (with repeats) by d_i(s) + d_goal(s).

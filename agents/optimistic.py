@@ -47,6 +47,9 @@ class AssignmentProblem:
         frontiers: The ``m`` candidate frontiers (reachable, not blocked), with stable ids.
         to_frontier: ``float64[n, m]`` robot -> frontier distances [cells].
         to_goal: ``float64[m]`` frontier -> goal distances through unknown space [cells].
+        all_frontiers: Every frontier of the team map this step (candidates or not).
+        previous_frontiers: Every frontier of the previous planning step (for lineage,
+            :func:`agents.commitment.frontier_parents`).
     """
 
     view: TeamView
@@ -54,6 +57,8 @@ class AssignmentProblem:
     frontiers: Sequence[Any]
     to_frontier: np.ndarray
     to_goal: np.ndarray
+    all_frontiers: Sequence[Any] = ()
+    previous_frontiers: Sequence[Any] = ()
 
 
 #: An assignment rule: ``problem -> int64[n]`` the frontier column of each robot
@@ -67,6 +72,10 @@ def assign_distinct(cost: np.ndarray) -> np.ndarray:
     Linear sum assignment over all frontiers; the robots left over when there are fewer
     frontiers than robots are assigned again among all frontiers, until every robot
     with a finite entry has one.
+
+    Robots whose rows are equal (co-located robots) are interchangeable, so which of them
+    gets which of their columns is settled by a fixed rule: the lower robot index gets the
+    cheaper column (equal costs: the lower column index).
 
     Args:
         cost: ``float64[n, m]``, ``inf`` where a robot cannot use a frontier.
@@ -89,6 +98,26 @@ def assign_distinct(cost: np.ndarray) -> np.ndarray:
         good = finite[remaining[rows], cols]
         result[remaining[rows[good]]] = cols[good]
         remaining = remaining[result[remaining] < 0]
+    return _order_equal_rows(cost, result)
+
+
+def _order_equal_rows(cost: np.ndarray, result: np.ndarray) -> np.ndarray:
+    """Among robots with equal cost rows, give the cheaper columns to the lower indices."""
+    n = cost.shape[0]
+    if n < 2:
+        return result
+    done = np.zeros(n, dtype=bool)
+    for i in range(n):
+        if done[i]:
+            continue
+        same = [j for j in range(i, n) if not done[j] and np.array_equal(cost[j], cost[i])]
+        for j in same:
+            done[j] = True
+        if len(same) < 2:
+            continue
+        cols = sorted((int(result[j]) for j in same), key=lambda c: (c < 0, cost[i, c], c))
+        for j, c in zip(same, cols, strict=True):
+            result[j] = c
     return result
 
 
@@ -111,6 +140,7 @@ class FrontierPlanner:
         self._tracker = subgoals.FrontierTracker()
         self._subgoals = subgoals
         self.blocked: set[int] = set()
+        self.previous_frontiers: list[Any] = []
         self.last_assignment: dict[str, int | None] = {}
         self.last_candidates: tuple[int, ...] = ()
 
@@ -122,6 +152,7 @@ class FrontierPlanner:
             self.last_candidates = ()
             return self._drive(view, targets)
         frontiers = list(self._tracker.update(view.known))
+        previous, self.previous_frontiers = self.previous_frontiers, frontiers
         self.blocked &= {int(f.id) for f in frontiers}
         to_frontier = np.zeros((len(view.agents), len(frontiers)))
         to_goal = np.zeros(len(frontiers))
@@ -142,6 +173,8 @@ class FrontierPlanner:
                 frontiers=[frontiers[s] for s in keep],
                 to_frontier=to_frontier[:, keep],
                 to_goal=to_goal[keep],
+                all_frontiers=frontiers,
+                previous_frontiers=previous,
             )
             columns = self._assign(problem)
             targets = [

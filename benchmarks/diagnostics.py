@@ -11,7 +11,9 @@ a planner that hesitates or loops, which a cost alone hides:
 - ``churn``: the fraction of decisions in which a robot's target changed from its
   previous one, over the steps where the planner reports targets
   (``last_assignment``: frontier id, or ``None`` for the goal); ``None`` for planners
-  that report none.
+  that report none. A frontier whose cells changed gets a new id; for planners that
+  report frontier lineage (``last_parents``: ``{new id: parent ids}``) a move to a
+  descendant of the previous target is the same target, not a change.
 
 Example:
     >>> trace = EpisodeTrace(resolution_m=1.0)
@@ -83,17 +85,19 @@ class EpisodeTrace:
     def decide(self, planner: Any) -> None:
         """Record the targets ``planner`` chose in the :meth:`act` call just made.
 
-        Reads its ``last_assignment`` (``{agent: target}``); planners without one are
+        Reads its ``last_assignment`` (``{agent: target}``) and, if it has them, its
+        ``last_parents`` (``{frontier id: parent ids}``); planners without targets are
         skipped.
         """
         targets = getattr(planner, "last_assignment", None)
         if not targets:
             return
+        parents = getattr(planner, "last_parents", None) or {}
         for agent, target in dict(targets).items():
             previous = self._target.get(agent, _NO_TARGET)
             if previous is not _NO_TARGET:
                 self.decisions += 1
-                self.changes += previous != target
+                self.changes += previous != target and previous not in parents.get(target, ())
             self._target[agent] = target
 
     def summary(self) -> dict[str, Any]:

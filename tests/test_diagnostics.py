@@ -95,3 +95,18 @@ def test_runner_records_diagnostics():
         bench.EpisodeSpec(world="office", planner="known_map", robots=1, seed=1000, small=True)
     )
     assert known["diagnostics"]["churn"] is None
+
+
+def test_churn_follows_frontier_lineage_when_the_planner_reports_it():
+    class Planner:
+        last_parents: dict = {}
+
+        def __init__(self):
+            self.last_assignment = {}
+
+    planner, trace = Planner(), EpisodeTrace(resolution_m=1.0)
+    for target, parents in ((3, {}), (4, {4: (3,)}), (9, {9: (1,)}), (9, {})):
+        planner.last_assignment, planner.last_parents = {"robot_0": target}, parents
+        trace.decide(planner)
+    # 3 -> 4 is 3's successor (no change), 4 -> 9 is a change, 9 -> 9 is not.
+    assert trace.summary()["churn"] == pytest.approx(1 / 3)

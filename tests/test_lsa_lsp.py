@@ -15,6 +15,9 @@ from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.maps.maze import MazeConfig
 from mrlsp_env.maps.office import OfficeConfig
 
+#: The reference decision rule: no tie tolerance, no commitment, no watchdog.
+REFERENCE_RULE = {"tie_tolerance": None, "commit_margin": None, "watchdog_window": None}
+
 SMALL = {
     "office": (office_v0, OfficeConfig.small, {}),
     "maze": (maze_v0, MazeConfig.small, {"goal_radius_steps": 1.0}),
@@ -47,11 +50,12 @@ def _env(world: str, robots: int, camera: bool = True):
 @pytest.mark.parametrize("seed", [1000, 1001, 1002])
 def test_certain_success_everywhere_makes_the_optimistic_decisions(world, seed):
     # With P_S = 1 and R_S = 0 for every subgoal, the LSP cost of heading first for s is
-    # d(s) + d_goal(s): the optimistic cost. One robot must then act exactly alike.
+    # d(s) + d_goal(s): the optimistic cost. One robot with the reference decision rule
+    # (no tie tolerance, no commitment, no watchdog) must then act exactly alike.
     env = _env(world, 1)
     observations, _ = env.reset(seed=seed)
     task = TaskInfo.from_env(env)
-    lsp = LSALSPAgent(estimator=ConstantEstimator())
+    lsp = LSALSPAgent(estimator=ConstantEstimator(), **REFERENCE_RULE)
     opt = OptimisticAgent()
     lsp.reset(task)
     opt.reset(task)
