@@ -16,7 +16,9 @@ pieces, as pure functions and small state objects, that :mod:`agents.lsa_lsp` an
   them the one with the least travel distance wins, then the lowest index.
 - **Commitment**. Every robot remembers the frontier it was sent to. Followed through its
   lineage (:meth:`Commitments.resolve`), that frontier stays the robot's target unless
-  the best new plan is cheaper than keeping it by more than ``commit_margin`` cells.
+  the best new plan is cheaper than keeping it by more than
+  ``commit_margin + commit_fraction * best`` cells (:func:`keep_threshold`; the
+  fraction lets the margin grow with the cost, 0 by default).
 - **Watchdog** (:class:`LimitCycleWatchdog`). If the team map has not changed for a
   while and a robot comes back to a cell it left, the planner is cycling between plans.
   The navigation layer cannot cycle on a fixed map and fixed targets (every move strictly
@@ -38,6 +40,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "DEFAULT_COMMIT_FRACTION",
     "DEFAULT_COMMIT_MARGIN",
     "DEFAULT_TIE_TOLERANCE",
     "LINEAGE_MAX_DIST_M",
@@ -45,6 +48,7 @@ __all__ = [
     "LimitCycleWatchdog",
     "choose_root_action",
     "frontier_parents",
+    "keep_threshold",
     "lsp_choice",
 ]
 
@@ -55,9 +59,23 @@ LINEAGE_MAX_DIST_M = 2.0
 #: Expected costs closer than this are a tie [cells].
 DEFAULT_TIE_TOLERANCE = 1.0
 
-#: A robot leaves its committed subgoal only for a plan cheaper by more than this [cells].
-#: Chosen on validation maps 1500-1599 (``benchmarks/results/sweeps/commit_margin_*``).
-DEFAULT_COMMIT_MARGIN = 10.0
+#: MR-LSP's team leaves its committed subgoals only for a joint plan cheaper by more than
+#: this plus :data:`DEFAULT_COMMIT_FRACTION` of the best plan's cost [cells]. Chosen on
+#: validation maps 1500-1519 from 0 (none), 5, 15 and 40 cells
+#: (``benchmarks/results/sweeps/commit_*``; LSA-LSP is best without commitment).
+DEFAULT_COMMIT_MARGIN = 5.0
+
+#: The part of the commitment margin that grows with the best plan's expected cost
+#: (0.1 was worse than 0 for MR-LSP with 3 robots on validation maps 1500-1519).
+DEFAULT_COMMIT_FRACTION = 0.0
+
+
+def keep_threshold(best: float, commit_margin: float, commit_fraction: float) -> float:
+    """Largest cost of keeping the committed plan that still keeps it [cells].
+
+    ``best + commit_margin + commit_fraction * max(best, 0)``.
+    """
+    return best + commit_margin + commit_fraction * max(best, 0.0)
 
 
 def _cells(frontier: Any) -> np.ndarray:
@@ -117,18 +135,22 @@ class Commitments:
         agents: Sequence[str],
         candidate_ids: Sequence[int],
         parents: Mapping[int, Sequence[tuple[int, float]]],
+        distance: np.ndarray | None = None,
     ) -> np.ndarray:
         """Each robot's committed candidate column (-1: none), following lineage.
 
-        A committed frontier that is still a candidate stays; one that is gone passes to
-        the new candidate that names it as its nearest parent, or failing that the
-        candidate nearest to it among those that name it at all (ties: lower column).
-        Two robots never resolve to one column: the later robot loses its commitment.
+        A committed frontier that is still a candidate stays. One that is gone passes to
+        a new candidate that names it as a parent: of those (one if it grew or shrank,
+        several if it split), the one nearest to the robot, which is the part of the
+        frontier it was approaching (ties: lower column; without ``distance``, the
+        child nearest to the old frontier). Two robots never resolve to one column: the
+        later robot loses its commitment.
 
         Args:
             agents: The robots, in row order.
             candidate_ids: Frontier id of each candidate column.
             parents: :func:`frontier_parents` of this step.
+            distance: ``float64[n, m]`` robot-to-candidate distances [cells], optional.
 
         Returns:
             ``int64[n]`` candidate columns.
@@ -142,7 +164,8 @@ class Commitments:
                 continue
             col = column_of.get(int(fid), -1)
             if col < 0:
-                col = self._successor(int(fid), candidate_ids, parents)
+                near = None if distance is None else np.asarray(distance)[row]
+                col = self._successor(int(fid), candidate_ids, parents, near)
             if col >= 0 and col not in taken:
                 out[row] = col
                 taken.add(col)
@@ -150,16 +173,19 @@ class Commitments:
 
     @staticmethod
     def _successor(
-        fid: int, candidate_ids: Sequence[int], parents: Mapping[int, Sequence[tuple[int, float]]]
+        fid: int,
+        candidate_ids: Sequence[int],
+        parents: Mapping[int, Sequence[tuple[int, float]]],
+        distance: np.ndarray | None,
     ) -> int:
-        best: tuple[int, float, int] | None = None  # (rank of fid among parents, dist, col)
+        best: tuple[float, int] | None = None  # (robot's or lineage distance, col)
         for col, cid in enumerate(candidate_ids):
-            for rank, (pid, dist) in enumerate(parents.get(int(cid), ())):
+            for pid, dist in parents.get(int(cid), ()):
                 if pid == fid:
-                    key = (min(rank, 1), dist, col)
+                    key = (dist if distance is None else float(distance[col]), col)
                     if best is None or key < best:
                         best = key
-        return -1 if best is None else best[2]
+        return -1 if best is None else best[1]
 
     def update(self, agents: Sequence[str], frontier_ids: Sequence[int | None]) -> None:
         """Commit each robot to the frontier it was just sent to (``None``: no commitment)."""
@@ -176,6 +202,7 @@ def lsp_choice(
     committed: int,
     tie_tolerance: float | None,
     commit_margin: float | None,
+    commit_fraction: float = 0.0,
 ) -> tuple[int, bool]:
     """One robot's subgoal column: least expected cost, near-ties and commitment settled.
 
@@ -186,7 +213,8 @@ def lsp_choice(
         tie_tolerance: Costs within this of the least are ties [cells]; ``None``: the
             first least cost wins (the reference rule).
         commit_margin: Keep ``committed`` unless the least cost is lower by more than this
-            [cells]; ``None``: no commitment.
+            plus ``commit_fraction`` of the least cost [cells]; ``None``: no commitment.
+        commit_fraction: The part of the margin proportional to the least cost.
 
     Returns:
         ``(column, kept)``: the column (-1 when no cost is finite) and whether it is the
@@ -201,7 +229,7 @@ def lsp_choice(
         commit_margin is not None
         and committed >= 0
         and np.isfinite(cost[committed])
-        and cost[committed] <= least + commit_margin
+        and cost[committed] <= keep_threshold(least, commit_margin, commit_fraction)
     ):
         return int(committed), True
     if tie_tolerance is None:
@@ -219,6 +247,7 @@ def choose_root_action(
     committed: Sequence[int],
     tie_tolerance: float | None,
     commit_margin: float | None,
+    commit_fraction: float = 0.0,
     min_visit_fraction: float = 0.1,
 ) -> tuple[int, bool]:
     """Index of the root action to take, from PO-UCT's per-action means and visits.
@@ -228,7 +257,7 @@ def choose_root_action(
 
     1. Commitment: among the counted actions that give every committed robot its
        committed subgoal, the one with the least mean is kept if it is within
-       ``commit_margin`` of ``best``.
+       ``commit_margin + commit_fraction * best`` of ``best``.
     2. Otherwise the counted actions within ``tie_tolerance`` of ``best`` are ties; the one
        with the least total robot-to-subgoal distance wins, then the lowest index.
 
@@ -241,6 +270,7 @@ def choose_root_action(
         tie_tolerance: Tie width [cells]; ``None``: the most visited action (the reference
             rule), least distance among equally visited.
         commit_margin: Commitment margin [cells]; ``None``: no commitment.
+        commit_fraction: The part of the margin proportional to ``best``.
         min_visit_fraction: Share of the most visits an action needs to count.
 
     Returns:
@@ -267,7 +297,7 @@ def choose_root_action(
         keep = [k for k in counted if all(actions[k][i] == s for i, s in want)]
         if keep:
             k = min(keep, key=lambda k: (values[k], travel(actions[k]), k))
-            if values[k] <= best + commit_margin:
+            if values[k] <= keep_threshold(best, commit_margin, commit_fraction):
                 return int(k), True
     width = 0.0 if tie_tolerance is None else tie_tolerance
     ties = [int(k) for k in counted if values[k] <= best + width]

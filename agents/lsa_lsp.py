@@ -25,17 +25,19 @@ Each step:
    less than 1 they are scaled to sum to 1 for this search (the reference's
    low-probability correction; ``correct_low_prob=False`` turns it off).
 4. Robots get distinct subgoals by linear sum assignment
-   (:func:`agents.optimistic.assign_distinct`). Each robot is committed to the frontier
-   it was last sent to, followed through lineage (:class:`agents.commitment.Commitments`):
-   the team keeps those subgoals unless the best assignment is cheaper by more than
-   ``commit_margin`` cells in total. One robot (LSP): costs within ``tie_tolerance`` of
-   the least are ties, settled by the least distance (:func:`agents.commitment.lsp_choice`).
+   (:func:`agents.optimistic.assign_distinct`). With ``commit_margin`` set (by default
+   it is not: :data:`LSA_LSP_COMMIT_MARGIN`), each robot is committed to the frontier it
+   was last sent to, followed through lineage (:class:`agents.commitment.Commitments`),
+   and the team keeps those subgoals unless the best assignment is cheaper in total by
+   more than ``commit_margin`` cells plus ``commit_fraction`` of its cost. One robot
+   (LSP): costs within ``tie_tolerance`` of the least are ties, settled by the least
+   distance (:func:`agents.commitment.lsp_choice`).
 5. A limit-cycle watchdog (:class:`agents.commitment.LimitCycleWatchdog`) holds the
    targets while the team map is unchanged and a robot returns to a cell it left; the
    episode's ``planner_stats`` count how often (``watchdog_triggers``).
 
-``tie_tolerance=None, commit_margin=None, lineage=False, min_exploration_cost=0,
-watchdog_window=None`` is the reference planner. The goal, unreachable-frontier and
+``tie_tolerance=None, lineage=False, min_exploration_cost=0, watchdog_window=None`` (and
+no ``commit_margin``) is the reference planner. The goal, unreachable-frontier and
 blocking rules are those of every frontier planner
 (:class:`agents.optimistic.FrontierPlanner`); the shared navigation layer drives. If no
 subgoal has ``P_S > 0`` the step falls back to the optimistic cost ``d_i(s) + d_goal(s)``.
@@ -53,12 +55,13 @@ from typing import Any
 import numpy as np
 
 from agents.commitment import (
-    DEFAULT_COMMIT_MARGIN,
+    DEFAULT_COMMIT_FRACTION,
     DEFAULT_TIE_TOLERANCE,
     LINEAGE_MAX_DIST_M,
     Commitments,
     LimitCycleWatchdog,
     frontier_parents,
+    keep_threshold,
     lsp_choice,
 )
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
@@ -67,9 +70,21 @@ from agents.optimistic import AssignmentProblem, FrontierAgent, assign_distinct
 from agents.protocol import TaskInfo
 from mrlsp_env.maps.world import World
 
-__all__ = ["LSALSPAgent", "LSPStep", "LearnedFrontierAgent", "SubgoalPropertyCache"]
+__all__ = [
+    "LSA_LSP_COMMIT_MARGIN",
+    "LSALSPAgent",
+    "LSPStep",
+    "LearnedFrontierAgent",
+    "SubgoalPropertyCache",
+]
 
 _ESTIMATORS: dict[str, Any] = {}
+
+#: LSA-LSP's (and LSP's) default commitment margin: none. On validation maps 1500-1519
+#: commitment made LSA-LSP worse at every team size
+#: (``benchmarks/results/sweeps/commit_margin_lsa_office``), so LSA-LSP and one-robot
+#: MR-LSP follow the reference and replan freely (ties and lineage still apply).
+LSA_LSP_COMMIT_MARGIN: float | None = None
 
 
 def _estimator(source: str | os.PathLike[str]) -> Any:
@@ -204,7 +219,10 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         tie_tolerance: Expected costs within this of the least are ties, settled by the
             least travel distance [cells]; ``None``: the reference rule.
         commit_margin: A robot leaves its committed subgoal only for a plan cheaper by
-            more than this [cells]; ``None``: no commitment (the reference).
+            more than this plus ``commit_fraction`` of that plan's cost [cells]; ``None``:
+            no commitment (the reference, and the default of LSA-LSP and one-robot MR-LSP).
+        commit_fraction: The part of the commitment margin proportional to the best
+            plan's expected cost, ``>= 0``.
         lineage: Follow frontiers through merges and splits (commitment and property
             inheritance); ``False``: a changed frontier is a new one.
         min_exploration_cost: Floor on ``R_E`` [cells]; ``None``: two moves
@@ -234,7 +252,8 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
-        commit_margin: float | None = DEFAULT_COMMIT_MARGIN,
+        commit_margin: float | None = LSA_LSP_COMMIT_MARGIN,
+        commit_fraction: float = DEFAULT_COMMIT_FRACTION,
         lineage: bool = True,
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
@@ -248,6 +267,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         for name, value in (
             ("tie_tolerance", tie_tolerance),
             ("commit_margin", commit_margin),
+            ("commit_fraction", commit_fraction),
             ("min_exploration_cost", min_exploration_cost),
         ):
             if value is not None and (
@@ -267,6 +287,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         self.correct_low_prob = correct_low_prob
         self.tie_tolerance = None if tie_tolerance is None else float(tie_tolerance)
         self.commit_margin = None if commit_margin is None else float(commit_margin)
+        self.commit_fraction = float(commit_fraction)
         self.lineage = lineage
         self.min_exploration_cost = min_exploration_cost
         self.watchdog_window = watchdog_window
@@ -376,12 +397,14 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         ids = [int(f.id) for f in problem.frontiers]
         watchdog = self._watchdog
         if watchdog is not None and watchdog.frozen is not None:
-            held = Commitments(dict(watchdog.frozen)).resolve(agents, ids, self._parents)
+            held = Commitments(dict(watchdog.frozen)).resolve(
+                agents, ids, self._parents, problem.to_frontier
+            )
             if (held >= 0).all():
                 return held
             watchdog.frozen = None  # a held target is gone or blocked: plan again
         committed = (
-            self._commit.resolve(agents, ids, self._parents)
+            self._commit.resolve(agents, ids, self._parents, problem.to_frontier)
             if self.commit_margin is not None
             else np.full(n, -1, dtype=np.int64)
         )
@@ -415,7 +438,9 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
     ) -> np.ndarray:
         """The kept-subgoal column of each robot (-1: none); ``committed`` likewise."""
 
-    def _lsp_choose(self, step: LSPStep, committed: np.ndarray) -> np.ndarray:
+    def _lsp_choose(
+        self, step: LSPStep, committed: np.ndarray, commit_margin: float | None
+    ) -> np.ndarray:
         """LSA-LSP's rule: assignment on the LSP costs, held by commitment (LSP: one robot)."""
         cost = step.cost
         n = cost.shape[0]
@@ -425,15 +450,17 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
                 step.to_frontier[0],
                 int(committed[0]),
                 self.tie_tolerance,
-                self.commit_margin,
+                commit_margin,
+                self.commit_fraction,
             )
             self.last_kept_commitment = kept and column != int(np.argmin(cost[0]))
             return np.array([column], dtype=np.int64)
         best = assign_distinct(cost)
-        if self.commit_margin is None or not (committed >= 0).any():
+        if commit_margin is None or not (committed >= 0).any():
             return best
         keep = _assign_around(cost, committed)
-        if _total(cost, keep) <= _total(cost, best) + self.commit_margin:
+        threshold = keep_threshold(_total(cost, best), commit_margin, self.commit_fraction)
+        if _total(cost, keep) <= threshold:
             self.last_kept_commitment = not np.array_equal(keep, best)
             return keep
         return best
@@ -527,4 +554,4 @@ class LSALSPAgent(LearnedFrontierAgent):
     def _choose(
         self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
     ) -> np.ndarray:
-        return self._lsp_choose(step, committed)
+        return self._lsp_choose(step, committed, self.commit_margin)

@@ -14,7 +14,8 @@ robot's panorama, the 12-subgoal selection and every robot's LSP costs):
    when they sum to less).
 3. The joint action, from the root's per-action means
    (:func:`agents.commitment.choose_root_action`): the committed subgoals are kept if
-   the best action that keeps them is within ``commit_margin`` cells of the best mean;
+   the best action that keeps them is within ``commit_margin`` cells plus
+   ``commit_fraction`` of the best mean of it;
    otherwise the actions within ``tie_tolerance`` of the best mean are ties, settled by
    the least total distance. (``tie_tolerance=None, commit_margin=None``: the most
    visited action, as the reference.)
@@ -23,9 +24,10 @@ robot's panorama, the 12-subgoal selection and every robot's LSP costs):
    idle get the optimistic choice.
 
 With one robot MR-LSP is LSP (ref): the robot's subgoal comes from the exact LSP costs
-of the kept subgoals, by the same rule as LSA-LSP's
-(:meth:`agents.lsa_lsp.LearnedFrontierAgent._lsp_choose`), so both make the same
-decisions.
+of the kept subgoals, by the same rule and default commitment as LSA-LSP's
+(:meth:`agents.lsa_lsp.LearnedFrontierAgent._lsp_choose`,
+:data:`agents.lsa_lsp.LSA_LSP_COMMIT_MARGIN`), so both make the same decisions;
+``commit_margin`` and ``commit_fraction`` are for the joint decisions of 2 or more robots.
 
 The goal rule ("drive to the goal once it is seen") and blocking come from
 :class:`agents.optimistic.FrontierPlanner`.
@@ -39,8 +41,13 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from agents.commitment import DEFAULT_COMMIT_MARGIN, DEFAULT_TIE_TOLERANCE, choose_root_action
-from agents.lsa_lsp import LearnedFrontierAgent, LSPStep
+from agents.commitment import (
+    DEFAULT_COMMIT_FRACTION,
+    DEFAULT_COMMIT_MARGIN,
+    DEFAULT_TIE_TOLERANCE,
+    choose_root_action,
+)
+from agents.lsa_lsp import LSA_LSP_COMMIT_MARGIN, LearnedFrontierAgent, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
 from agents.optimistic import AssignmentProblem, assign_distinct
 
@@ -86,6 +93,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
         tie_tolerance: Tie width of the decision rule [cells] (``None``: most visited).
         commit_margin: Commitment margin [cells] (``None``: no commitment).
+        commit_fraction: The part of the margin proportional to the best mean.
         lineage: Follow frontiers through merges and splits.
         min_exploration_cost: Floor on ``R_E`` [cells] (``None``: two moves).
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
@@ -112,6 +120,7 @@ class MRLSPAgent(LearnedFrontierAgent):
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
         commit_margin: float | None = DEFAULT_COMMIT_MARGIN,
+        commit_fraction: float = DEFAULT_COMMIT_FRACTION,
         lineage: bool = True,
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
@@ -125,6 +134,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             correct_low_prob,
             tie_tolerance=tie_tolerance,
             commit_margin=commit_margin,
+            commit_fraction=commit_fraction,
             lineage=lineage,
             min_exploration_cost=min_exploration_cost,
             watchdog_window=watchdog_window,
@@ -144,9 +154,10 @@ class MRLSPAgent(LearnedFrontierAgent):
     ) -> np.ndarray:
         n = step.cost.shape[0]
         if n == 1:
-            # One robot: MR-LSP is LSP (ref): LSA-LSP's rule on the exact LSP costs.
+            # One robot: MR-LSP is LSP (ref): LSA-LSP's rule and default commitment on
+            # the exact LSP costs; MR-LSP's own margin is for its joint decisions.
             self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
-            return self._lsp_choose(step, committed)
+            return self._lsp_choose(step, committed, LSA_LSP_COMMIT_MARGIN)
         first = [int(c) for c in dict.fromkeys(committed.tolist()) if c >= 0]
         ranked = interleave_top(step.cost, step.cost.shape[1])
         picked = np.array(
@@ -182,6 +193,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             [position.get(int(c), -1) for c in committed],
             self.tie_tolerance,
             self.commit_margin,
+            self.commit_fraction,
         )
         action = decision.root_actions[index]
         if kept:

@@ -260,3 +260,31 @@ def test_bad_commitment_settings():
         LSALSPAgent(lineage=1)
     with pytest.raises(ValueError, match="window"):
         LSALSPAgent(watchdog_window=0)
+
+
+def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
+    from agents.lsa_lsp import LSPStep
+    from agents.lsp import SubgoalProps
+
+    # Robot 0 committed to 1, robot 1 to 2. Best assignment: 0->0, 1->2 (total 30).
+    cost = np.array([[10.0, 14.0, 50.0], [40.0, 30.0, 20.0]])
+    props = SubgoalProps(np.full(3, 0.5), np.zeros(3), np.zeros(3))
+    step = LSPStep(np.arange(3), props, cost, np.zeros(3), np.zeros((3, 3)), cost)
+    agent = LSALSPAgent(estimator=ConstantEstimator())
+    committed = np.array([1, 2])
+    # Keeping costs 34: kept with a margin of 5, left with 3; no margin: the best.
+    assert agent._lsp_choose(step, committed, 5.0).tolist() == [1, 2]
+    assert agent._lsp_choose(step, committed, 3.0).tolist() == [0, 2]
+    assert agent._lsp_choose(step, committed, None).tolist() == [0, 2]
+    # One robot committed, the other assigned among the remaining columns.
+    assert agent._lsp_choose(step, np.array([1, -1]), 5.0).tolist() == [1, 2]
+
+
+def test_one_robot_mrlsp_ignores_its_joint_margin_and_decides_as_lsa_lsp():
+    estimator = ConstantEstimator(prob=0.3, success=5.0, exploration=15.0)
+    for seed in (1000, 1002):
+        mrlsp, _, _ = _run(
+            MRLSPAgent(estimator=estimator, samples=100, commit_margin=40.0), 1, seed
+        )
+        lsa, _, _ = _run(LSALSPAgent(estimator=estimator), 1, seed)
+        assert mrlsp == lsa

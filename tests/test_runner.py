@@ -469,6 +469,7 @@ def test_leaderboard_cli_rebuilds_identical_tables(tmp_path):
     assert "Command: `the run`" in (out / "TIMING.md").read_text()
 
 
+@pytest.mark.slow  # 25 s: the whole example leaderboard; the runner is tested above
 def test_small_leaderboard_example(tmp_path):
     if not HAS_REGISTRY:
         pytest.skip("agents.registry is not written yet")
