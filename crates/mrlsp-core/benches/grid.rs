@@ -26,7 +26,10 @@ fn main() {
         for _ in 0..repeats {
             f();
         }
-        println!("{name:<24} {:8.3} ms", start.elapsed().as_secs_f64() * 1e3 / repeats as f64);
+        println!(
+            "{name:<24} {:8.3} ms",
+            start.elapsed().as_secs_f64() * 1e3 / repeats as f64
+        );
     };
     time("distance_field", &mut || {
         black_box(distance_field(&free, shape, &[(250, 5)]).unwrap());

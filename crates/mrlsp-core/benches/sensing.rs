@@ -53,7 +53,9 @@ fn maze_lattice() -> (Vec<i8>, Shape) {
     let occupancy = (0..shape.len())
         .map(|i| {
             let (r, c) = (i / shape.cols, i % shape.cols);
-            i8::from(!(corridor(r) && (8..180).contains(&c) || corridor(c) && (8..136).contains(&r)))
+            i8::from(
+                !(corridor(r) && (8..180).contains(&c) || corridor(c) && (8..136).contains(&r)),
+            )
         })
         .collect();
     (occupancy, shape)
@@ -107,23 +109,33 @@ fn time(calls: usize, gap_us: u128, f: &mut dyn FnMut()) -> (f64, f64) {
 
 fn main() {
     let (semantic, shape) = office();
-    let occupancy: Vec<i8> = semantic.iter().map(|&c| i8::from(palette().solid[c as usize])).collect();
+    let occupancy: Vec<i8> = semantic
+        .iter()
+        .map(|&c| i8::from(palette().solid[c as usize]))
+        .collect();
     let hallway = (150usize, 250usize);
     let room = (134usize, 253usize);
     let unknown = vec![-1i8; shape.len()];
-    println!("office-like grid {} x {}; best / median per call", shape.rows, shape.cols);
+    println!(
+        "office-like grid {} x {}; best / median per call",
+        shape.rows, shape.cols
+    );
 
     let mut known = unknown.clone();
     let laser = Laser::new(1024, 24.0).unwrap();
     let (best, median) = time(2000, 0, &mut || {
-        laser.scan_into(black_box(&occupancy), &mut known, shape, &[]).unwrap();
+        laser
+            .scan_into(black_box(&occupancy), &mut known, shape, &[])
+            .unwrap();
     });
     println!("laser: checking the two grids alone                {best:8.1} / {median:8.1} us");
     for range in [24.0, 40.0] {
         let laser = Laser::new(1024, range).unwrap();
         for (name, cell) in [("hallway", hallway), ("room", room)] {
             let (best, median) = time(2000, 0, &mut || {
-                laser.scan_into(black_box(&occupancy), &mut known, shape, &[cell]).unwrap();
+                laser
+                    .scan_into(black_box(&occupancy), &mut known, shape, &[cell])
+                    .unwrap();
             });
             println!(
                 "laser 1024 beams, range {range:>2} ({:>5} nodes), {name:<7} {best:8.1} / {median:8.1} us",
@@ -131,7 +143,11 @@ fn main() {
             );
         }
         let (best, median) = time(2000, 0, &mut || {
-            black_box(laser.scan(&occupancy, &unknown, shape, &[hallway, room, (150, 100)]).unwrap());
+            black_box(
+                laser
+                    .scan(&occupancy, &unknown, shape, &[hallway, room, (150, 100)])
+                    .unwrap(),
+            );
         });
         println!("laser range {range:>2}: 3 robots into a fresh map         {best:8.1} / {median:8.1} us");
     }
@@ -141,9 +157,13 @@ fn main() {
     let mut maze_known = vec![-1i8; maze_shape.len()];
     for (name, cell) in [("junction", (59usize, 59usize)), ("corridor", (59, 70))] {
         let (best, median) = time(2000, 0, &mut || {
-            laser.scan_into(black_box(&maze), &mut maze_known, maze_shape, &[cell]).unwrap();
+            laser
+                .scan_into(black_box(&maze), &mut maze_known, maze_shape, &[cell])
+                .unwrap();
         });
-        println!("laser 1024 beams, range 40, maze 144 x 188, {name:<8} {best:8.1} / {median:8.1} us");
+        println!(
+            "laser 1024 beams, range 40, maze 144 x 188, {name:<8} {best:8.1} / {median:8.1} us"
+        );
     }
 
     let camera = Camera::new(CameraConfig::default(), palette()).unwrap();
@@ -151,13 +171,17 @@ fn main() {
     let mut out = vec![0u8; positions.len() * camera.image_len()];
     let one = camera.image_len();
     let (best, median) = time(1000, 0, &mut || {
-        camera.render_into(&semantic, shape, &positions[..1], 1, &mut out[..one]).unwrap();
+        camera
+            .render_into(&semantic, shape, &positions[..1], 1, &mut out[..one])
+            .unwrap();
     });
     println!("camera 128 x 512, 1 robot, 1 thread                 {best:8.1} / {median:8.1} us");
     for gap in [0, 500] {
         for threads in [1, 2] {
             let (best, median) = time(1000, gap, &mut || {
-                camera.render_into(&semantic, shape, &positions, threads, &mut out).unwrap();
+                camera
+                    .render_into(&semantic, shape, &positions, threads, &mut out)
+                    .unwrap();
             });
             println!(
                 "camera 128 x 512, 3 robots, {threads} thread{}, gap {gap:>3} us {best:8.1} / {median:8.1} us \

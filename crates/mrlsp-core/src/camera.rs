@@ -207,13 +207,18 @@ pub struct Camera {
 impl Clone for Camera {
     /// The same tables, with helper threads of its own.
     fn clone(&self) -> Self {
-        Camera { tables: Arc::clone(&self.tables), helpers: Mutex::new(Vec::new()) }
+        Camera {
+            tables: Arc::clone(&self.tables),
+            helpers: Mutex::new(Vec::new()),
+        }
     }
 }
 
 impl std::fmt::Debug for Camera {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Camera").field("config", &self.tables.config).finish_non_exhaustive()
+        f.debug_struct("Camera")
+            .field("config", &self.tables.config)
+            .finish_non_exhaustive()
     }
 }
 
@@ -249,7 +254,9 @@ struct TaskState {
 impl Task {
     fn lock(&self) -> MutexGuard<'_, TaskState> {
         // Helpers catch their panics, so the state is consistent even if poisoned.
-        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.state
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// The next unclaimed piece from the front (the calling thread's side).
@@ -277,7 +284,13 @@ impl Task {
             let drawn = catch_unwind(AssertUnwindSafe(|| {
                 let mut buffer = vec![0u8; self.tables.config.height * columns * 3];
                 let mut rows: Vec<&mut [u8]> = buffer.chunks_exact_mut(columns * 3).collect();
-                self.tables.render_piece(&self.semantic, self.shape, self.positions[robot], first_col, &mut rows);
+                self.tables.render_piece(
+                    &self.semantic,
+                    self.shape,
+                    self.positions[robot],
+                    first_col,
+                    &mut rows,
+                );
                 buffer
             }));
             let mut state = self.lock();
@@ -296,7 +309,10 @@ impl Task {
     fn wait(&self) -> Vec<(usize, Vec<u8>)> {
         let mut state = self.lock();
         while state.active > 0 {
-            state = self.finished.wait(state).unwrap_or_else(|poisoned| poisoned.into_inner());
+            state = self
+                .finished
+                .wait(state)
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
         }
         std::mem::take(&mut state.drawn)
     }
@@ -357,7 +373,9 @@ impl Tables {
         // The inner loop of the camera: one cell per turn, bounds checked as unsigned.
         while !solid[class as usize] {
             last_free = Some(class);
-            let Some((entry, d_row, d_col)) = ray.step() else { break };
+            let Some((entry, d_row, d_col)) = ray.step() else {
+                break;
+            };
             (r, c) = (r + d_row, c + d_col);
             if r as usize >= rows || c as usize >= cols {
                 hit = (entry, OUTSIDE_CLASS);
@@ -383,7 +401,12 @@ impl Tables {
             Some(wall) if self.palette.facing[hit_class as usize] => wall,
             _ => hit_class,
         };
-        ColumnHit { distance_cells, hit_class, wall_class, free_before: last_free.is_some() }
+        ColumnHit {
+            distance_cells,
+            hit_class,
+            wall_class,
+            free_before: last_free.is_some(),
+        }
     }
 
     /// Render column `j` at byte `offset` of every row piece in `rows`, top to bottom,
@@ -410,10 +433,17 @@ impl Tables {
         // points, found by walking from the previous column's (neighbours see similar D).
         let tan = &self.tan_elevation;
         let top = partition_from(tan, span.0, |t| t * distance_m > above);
-        let bottom = if hit.free_before { partition_from(tan, span.1, |t| t * distance_m >= below) } else { tan.len() };
+        let bottom = if hit.free_before {
+            partition_from(tan, span.1, |t| t * distance_m >= below)
+        } else {
+            tan.len()
+        };
         let bottom = bottom.max(top);
         *span = (top, bottom);
-        let wall = shaded(self.palette.wall_rgb[hit.wall_class as usize], depth_shade(distance_m));
+        let wall = shaded(
+            self.palette.wall_rgb[hit.wall_class as usize],
+            depth_shade(distance_m),
+        );
         for row in &mut rows[..top] {
             put::<WIDE>(row, offset, self.ceiling);
         }
@@ -430,7 +460,11 @@ impl Tables {
         let (r0, c0) = position;
         let (last_row, last_col) = (shape.rows as u32 - 1, shape.cols as u32 - 1);
         let floor = &self.floor_by_row[bottom * 256..];
-        for ((row, &d), colours) in rows[bottom..].iter_mut().zip(&self.floor_cells[bottom..]).zip(floor.chunks_exact(256)) {
+        for ((row, &d), colours) in rows[bottom..]
+            .iter_mut()
+            .zip(&self.floor_cells[bottom..])
+            .zip(floor.chunks_exact(256))
+        {
             let r = ((r0 + d * dr + ROUND).to_bits() as u32).min(last_row) as usize;
             let c = ((c0 + d * dc + ROUND).to_bits() as u32).min(last_col) as usize;
             put::<WIDE>(row, offset, colours[semantic[r * shape.cols + c] as usize]);
@@ -439,14 +473,37 @@ impl Tables {
 
     /// Render columns `first_col..` of one image from `position` into `rows`, the
     /// matching piece of every image row.
-    fn render_piece(&self, semantic: &[u8], shape: Shape, position: (f64, f64), first_col: usize, rows: &mut [&mut [u8]]) {
+    fn render_piece(
+        &self,
+        semantic: &[u8],
+        shape: Shape,
+        position: (f64, f64),
+        first_col: usize,
+        rows: &mut [&mut [u8]],
+    ) {
         let columns = rows.first().map_or(0, |r| r.len() / 3);
         let mut span = (0, 0);
         for s in 0..columns {
             if s + 1 < columns {
-                self.render_column::<true>(semantic, shape, position, first_col + s, rows, s * 3, &mut span);
+                self.render_column::<true>(
+                    semantic,
+                    shape,
+                    position,
+                    first_col + s,
+                    rows,
+                    s * 3,
+                    &mut span,
+                );
             } else {
-                self.render_column::<false>(semantic, shape, position, first_col + s, rows, s * 3, &mut span);
+                self.render_column::<false>(
+                    semantic,
+                    shape,
+                    position,
+                    first_col + s,
+                    rows,
+                    s * 3,
+                    &mut span,
+                );
             }
         }
     }
@@ -455,12 +512,25 @@ impl Tables {
 impl Camera {
     /// A camera of `config` that draws with `palette`.
     pub fn new(config: CameraConfig, palette: Palette) -> Result<Self, CoreError> {
-        let CameraConfig { height, width, vertical_fov_deg, camera_height_m, wall_height_m, resolution_m } = config;
+        let CameraConfig {
+            height,
+            width,
+            vertical_fov_deg,
+            camera_height_m,
+            wall_height_m,
+            resolution_m,
+        } = config;
         if height == 0 || height > MAX_HEIGHT {
-            return Err(CoreError::invalid("height", format!("must be in [1, {MAX_HEIGHT}], got {height}")));
+            return Err(CoreError::invalid(
+                "height",
+                format!("must be in [1, {MAX_HEIGHT}], got {height}"),
+            ));
         }
         if width == 0 || width > MAX_WIDTH {
-            return Err(CoreError::invalid("width", format!("must be in [1, {MAX_WIDTH}], got {width}")));
+            return Err(CoreError::invalid(
+                "width",
+                format!("must be in [1, {MAX_WIDTH}], got {width}"),
+            ));
         }
         if !(vertical_fov_deg > 0.0 && vertical_fov_deg < 180.0) {
             return Err(CoreError::invalid(
@@ -481,7 +551,10 @@ impl Camera {
             ));
         }
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
-            return Err(CoreError::invalid("resolution_m", format!("must be a positive finite number, got {resolution_m}")));
+            return Err(CoreError::invalid(
+                "resolution_m",
+                format!("must be a positive finite number, got {resolution_m}"),
+            ));
         }
         let directions = (0..width)
             .map(|j| {
@@ -490,23 +563,52 @@ impl Camera {
             })
             .collect();
         let fov = vertical_fov_deg.to_radians();
-        let elevation: Vec<f64> = (0..height).map(|i| fov / 2.0 - (i as f64 + 0.5) * fov / height as f64).collect();
+        let elevation: Vec<f64> = (0..height)
+            .map(|i| fov / 2.0 - (i as f64 + 0.5) * fov / height as f64)
+            .collect();
         let tan_elevation = elevation.iter().map(|phi| phi.tan()).collect();
-        let floor_m: Vec<f64> =
-            elevation.iter().map(|&phi| if phi < 0.0 { camera_height_m / (-phi).tan() } else { f64::INFINITY }).collect();
+        let floor_m: Vec<f64> = elevation
+            .iter()
+            .map(|&phi| {
+                if phi < 0.0 {
+                    camera_height_m / (-phi).tan()
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
         let floor_cells = floor_m.iter().map(|d| d / resolution_m).collect();
         let mut floor_by_row = Vec::with_capacity(height * 256);
         for &d in &floor_m {
-            let shade = if d.is_finite() { depth_shade(d) } else { SHADE_FAR };
+            let shade = if d.is_finite() {
+                depth_shade(d)
+            } else {
+                SHADE_FAR
+            };
             // A solid class is drawn as its wall if rounding ever puts a floor point in it.
             floor_by_row.extend((0..256).map(|class| {
-                let rgb = if palette.solid[class] { palette.wall_rgb[class] } else { palette.floor_rgb[class] };
+                let rgb = if palette.solid[class] {
+                    palette.wall_rgb[class]
+                } else {
+                    palette.floor_rgb[class]
+                };
                 shaded(rgb, shade)
             }));
         }
         let ceiling = packed(palette.ceiling_rgb);
-        let tables = Tables { config, palette, directions, tan_elevation, floor_cells, floor_by_row, ceiling };
-        Ok(Camera { tables: Arc::new(tables), helpers: Mutex::new(Vec::new()) })
+        let tables = Tables {
+            config,
+            palette,
+            directions,
+            tan_elevation,
+            floor_cells,
+            floor_by_row,
+            ceiling,
+        };
+        Ok(Camera {
+            tables: Arc::new(tables),
+            helpers: Mutex::new(Vec::new()),
+        })
     }
 
     /// The camera's geometry.
@@ -525,11 +627,20 @@ impl Camera {
     }
 
     /// What the ray of column `j` hits from `position` `(row, col)` [cells] in `semantic`.
-    pub fn column_hit(&self, semantic: &[u8], shape: Shape, position: (f64, f64), j: usize) -> Result<ColumnHit, CoreError> {
+    pub fn column_hit(
+        &self,
+        semantic: &[u8],
+        shape: Shape,
+        position: (f64, f64),
+        j: usize,
+    ) -> Result<ColumnHit, CoreError> {
         check_semantic(semantic, shape)?;
         check_positions(&[position], shape)?;
         if j >= self.tables.config.width {
-            return Err(CoreError::out_of_bounds("j", format!("column {j} of {} does not exist", self.tables.config.width)));
+            return Err(CoreError::out_of_bounds(
+                "j",
+                format!("column {j} of {} does not exist", self.tables.config.width),
+            ));
         }
         Ok(self.tables.cast(semantic, shape, position, j))
     }
@@ -548,23 +659,39 @@ impl Camera {
         check_semantic(semantic, shape)?;
         check_positions(positions, shape)?;
         if threads == 0 || threads > MAX_THREADS {
-            return Err(CoreError::invalid("threads", format!("must be in [1, {MAX_THREADS}], got {threads}")));
+            return Err(CoreError::invalid(
+                "threads",
+                format!("must be in [1, {MAX_THREADS}], got {threads}"),
+            ));
         }
         let image_len = self.image_len();
         if out.len() != positions.len() * image_len {
             return Err(CoreError::invalid(
                 "out",
-                format!("has {} bytes, expected {} images of {image_len}", out.len(), positions.len()),
+                format!(
+                    "has {} bytes, expected {} images of {image_len}",
+                    out.len(),
+                    positions.len()
+                ),
             ));
         }
         let tables = &self.tables;
         let (height, width) = (tables.config.height, tables.config.width);
-        let chunk = if threads == 1 { width } else { CHUNK.min(width) };
+        let chunk = if threads == 1 {
+            width
+        } else {
+            CHUNK.min(width)
+        };
         // Every image cut into pieces of `chunk` columns: (robot, first column, row pieces).
-        let mut pieces: Vec<(usize, usize, Vec<&mut [u8]>)> = Vec::with_capacity(positions.len() * ((width + chunk - 1) / chunk));
+        let mut pieces: Vec<(usize, usize, Vec<&mut [u8]>)> =
+            Vec::with_capacity(positions.len() * ((width + chunk - 1) / chunk));
         for (n, image) in out.chunks_exact_mut(image_len).enumerate() {
             let first = pieces.len();
-            pieces.extend((0..width).step_by(chunk).map(|j0| (n, j0, Vec::with_capacity(height))));
+            pieces.extend(
+                (0..width)
+                    .step_by(chunk)
+                    .map(|j0| (n, j0, Vec::with_capacity(height))),
+            );
             for row in image.chunks_exact_mut(width * 3) {
                 for (piece, part) in pieces[first..].iter_mut().zip(row.chunks_mut(chunk * 3)) {
                     piece.2.push(part);
@@ -586,8 +713,16 @@ impl Camera {
             semantic: semantic.to_vec(),
             shape,
             positions: positions.to_vec(),
-            pieces: pieces.iter().map(|(n, j0, rows)| (*n, *j0, rows.first().map_or(0, |r| r.len() / 3))).collect(),
-            state: Mutex::new(TaskState { front: 0, back: pieces.len(), active: 0, drawn: Vec::new() }),
+            pieces: pieces
+                .iter()
+                .map(|(n, j0, rows)| (*n, *j0, rows.first().map_or(0, |r| r.len() / 3)))
+                .collect(),
+            state: Mutex::new(TaskState {
+                front: 0,
+                back: pieces.len(),
+                active: 0,
+                drawn: Vec::new(),
+            }),
             finished: Condvar::new(),
         });
         self.hand_out(&task, helpers);
@@ -616,10 +751,15 @@ impl Camera {
     /// Send `task` to `count` helper threads, starting any that are missing.
     fn hand_out(&self, task: &Arc<Task>, count: usize) {
         // A poisoned list only means a thread panicked while holding it; the list is fine.
-        let mut helpers = self.helpers.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut helpers = self
+            .helpers
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         while helpers.len() < count {
             let (jobs, inbox) = mpsc::channel();
-            let spawned = std::thread::Builder::new().name("mrlsp-camera".into()).spawn(move || helper_loop(inbox));
+            let spawned = std::thread::Builder::new()
+                .name("mrlsp-camera".into())
+                .spawn(move || helper_loop(inbox));
             if spawned.is_err() {
                 break; // no more threads: draw with fewer helpers
             }
@@ -632,7 +772,13 @@ impl Camera {
     }
 
     /// [`Camera::render_into`] into a fresh buffer.
-    pub fn render(&self, semantic: &[u8], shape: Shape, positions: &[(f64, f64)], threads: usize) -> Result<Vec<u8>, CoreError> {
+    pub fn render(
+        &self,
+        semantic: &[u8],
+        shape: Shape,
+        positions: &[(f64, f64)],
+        threads: usize,
+    ) -> Result<Vec<u8>, CoreError> {
         let mut out = vec![0u8; positions.len() * self.image_len()];
         self.render_into(semantic, shape, positions, threads, &mut out)?;
         Ok(out)
@@ -643,7 +789,13 @@ fn check_semantic(semantic: &[u8], shape: Shape) -> Result<(), CoreError> {
     if semantic.len() != shape.len() {
         return Err(CoreError::invalid(
             "semantic",
-            format!("has {} cells but the grid is {} x {} = {}", semantic.len(), shape.rows, shape.cols, shape.len()),
+            format!(
+                "has {} cells but the grid is {} x {} = {}",
+                semantic.len(),
+                shape.rows,
+                shape.cols,
+                shape.len()
+            ),
         ));
     }
     Ok(())
@@ -708,13 +860,22 @@ mod tests {
     #[test]
     fn wall_east_appears_at_bearing_zero_with_the_right_span() {
         let (semantic, shape) = boxed();
-        let config = CameraConfig { height: 64, width: 256, resolution_m: 0.5, ..CameraConfig::default() };
+        let config = CameraConfig {
+            height: 64,
+            width: 256,
+            resolution_m: 0.5,
+            ..CameraConfig::default()
+        };
         let camera = Camera::new(config, palette()).unwrap();
         let image = camera.render(&semantic, shape, &[(10.0, 10.0)], 1).unwrap();
         // East wall: cell column 20 entered at col 19.5, D = 9.5 cells = 4.75 m, in column 0.
-        let hit = camera.column_hit(&semantic, shape, (10.0, 10.0), 0).unwrap();
+        let hit = camera
+            .column_hit(&semantic, shape, (10.0, 10.0), 0)
+            .unwrap();
         assert_eq!(hit.hit_class, WALL_A);
-        assert!((hit.distance_cells - 9.5 / (std::f64::consts::TAU * 0.5 / 256.0).cos()).abs() < 1e-9);
+        assert!(
+            (hit.distance_cells - 9.5 / (std::f64::consts::TAU * 0.5 / 256.0).cos()).abs() < 1e-9
+        );
         let d = hit.distance_cells * 0.5;
         let fov = std::f64::consts::FRAC_PI_2;
         let wall_rows: Vec<usize> = (0..64)
@@ -747,24 +908,36 @@ mod tests {
             }
         }
         let camera = Camera::new(CameraConfig::default(), palette()).unwrap();
-        let east = camera.column_hit(&semantic, shape, (10.0, 12.0), 0).unwrap();
+        let east = camera
+            .column_hit(&semantic, shape, (10.0, 12.0), 0)
+            .unwrap();
         assert_eq!((east.hit_class, east.wall_class), (WALL_A, WALL_B));
-        let west = camera.column_hit(&semantic, shape, (10.0, 12.0), 256).unwrap();
+        let west = camera
+            .column_hit(&semantic, shape, (10.0, 12.0), 256)
+            .unwrap();
         assert_eq!((west.hit_class, west.wall_class), (WALL_A, WALL_A));
         // A table is not a facing class.
         semantic[shape.index(10, 15)] = TABLE;
-        let table = camera.column_hit(&semantic, shape, (10.0, 12.0), 0).unwrap();
+        let table = camera
+            .column_hit(&semantic, shape, (10.0, 12.0), 0)
+            .unwrap();
         assert_eq!((table.hit_class, table.wall_class), (TABLE, TABLE));
-        assert!((table.distance_cells - 2.5 / (std::f64::consts::TAU * 0.5 / 512.0).cos()).abs() < 1e-9);
+        assert!(
+            (table.distance_cells - 2.5 / (std::f64::consts::TAU * 0.5 / 512.0).cos()).abs() < 1e-9
+        );
     }
 
     #[test]
     fn leaving_the_grid_hits_outside() {
         let shape = Shape::new(3, 3);
         let camera = Camera::new(CameraConfig::default(), palette()).unwrap();
-        let hit = camera.column_hit(&[FLOOR; 9], shape, (1.0, 1.0), 0).unwrap();
+        let hit = camera
+            .column_hit(&[FLOOR; 9], shape, (1.0, 1.0), 0)
+            .unwrap();
         assert_eq!(hit.hit_class, OUTSIDE_CLASS);
-        assert!((hit.distance_cells - 1.5 / (std::f64::consts::TAU * 0.5 / 512.0).cos()).abs() < 1e-9);
+        assert!(
+            (hit.distance_cells - 1.5 / (std::f64::consts::TAU * 0.5 / 512.0).cos()).abs() < 1e-9
+        );
     }
 
     #[test]
@@ -772,13 +945,30 @@ mod tests {
         let (mut semantic, shape) = boxed();
         semantic[shape.index(5, 7)] = TABLE;
         semantic[shape.index(12, 3)] = ROOM;
-        let camera = Camera::new(CameraConfig { height: 32, width: 100, ..CameraConfig::default() }, palette()).unwrap();
+        let camera = Camera::new(
+            CameraConfig {
+                height: 32,
+                width: 100,
+                ..CameraConfig::default()
+            },
+            palette(),
+        )
+        .unwrap();
         let positions = [(10.0, 10.0), (3.3, 4.7), (17.2, 15.9)];
         let one = camera.render(&semantic, shape, &positions, 1).unwrap();
         for threads in [2, 3, 7, 64] {
-            assert_eq!(one, camera.render(&semantic, shape, &positions, threads).unwrap(), "{threads} threads");
+            assert_eq!(
+                one,
+                camera
+                    .render(&semantic, shape, &positions, threads)
+                    .unwrap(),
+                "{threads} threads"
+            );
         }
-        let each: Vec<u8> = positions.iter().flat_map(|&p| camera.render(&semantic, shape, &[p], 1).unwrap()).collect();
+        let each: Vec<u8> = positions
+            .iter()
+            .flat_map(|&p| camera.render(&semantic, shape, &[p], 1).unwrap())
+            .collect();
         assert_eq!(one, each);
         assert!(camera.render(&semantic, shape, &[], 2).unwrap().is_empty());
     }
@@ -786,7 +976,11 @@ mod tests {
     #[test]
     fn inside_a_wall_the_image_is_all_wall() {
         let (semantic, shape) = boxed();
-        let config = CameraConfig { height: 8, width: 8, ..CameraConfig::default() };
+        let config = CameraConfig {
+            height: 8,
+            width: 8,
+            ..CameraConfig::default()
+        };
         let camera = Camera::new(config, palette()).unwrap();
         let image = camera.render(&semantic, shape, &[(0.0, 0.0)], 1).unwrap();
         assert!(image.chunks_exact(3).all(|px| px == [100, 100, 100]));
@@ -799,17 +993,56 @@ mod tests {
         let base = CameraConfig::default();
         assert!(bad(CameraConfig { height: 0, ..base }));
         assert!(bad(CameraConfig { width: 0, ..base }));
-        assert!(bad(CameraConfig { vertical_fov_deg: 180.0, ..base }));
-        assert!(bad(CameraConfig { vertical_fov_deg: f64::NAN, ..base }));
-        assert!(bad(CameraConfig { camera_height_m: -1.0, ..base }));
-        assert!(bad(CameraConfig { wall_height_m: 0.5, ..base }));
-        assert!(bad(CameraConfig { resolution_m: 0.0, ..base }));
+        assert!(bad(CameraConfig {
+            vertical_fov_deg: 180.0,
+            ..base
+        }));
+        assert!(bad(CameraConfig {
+            vertical_fov_deg: f64::NAN,
+            ..base
+        }));
+        assert!(bad(CameraConfig {
+            camera_height_m: -1.0,
+            ..base
+        }));
+        assert!(bad(CameraConfig {
+            wall_height_m: 0.5,
+            ..base
+        }));
+        assert!(bad(CameraConfig {
+            resolution_m: 0.0,
+            ..base
+        }));
         let camera = Camera::new(base, p).unwrap();
         let shape = Shape::new(2, 2);
-        assert!(matches!(camera.render(&[1; 3], shape, &[(0.0, 0.0)], 1), Err(CoreError::InvalidArgument { name: "semantic", .. })));
-        assert!(matches!(camera.render(&[1; 4], shape, &[(0.0, 2.0)], 1), Err(CoreError::OutOfBounds { name: "positions", .. })));
-        assert!(matches!(camera.render(&[1; 4], shape, &[(f64::NAN, 0.0)], 1), Err(CoreError::InvalidArgument { name: "positions", .. })));
-        assert!(matches!(camera.render(&[1; 4], shape, &[(0.0, 0.0)], 0), Err(CoreError::InvalidArgument { name: "threads", .. })));
+        assert!(matches!(
+            camera.render(&[1; 3], shape, &[(0.0, 0.0)], 1),
+            Err(CoreError::InvalidArgument {
+                name: "semantic",
+                ..
+            })
+        ));
+        assert!(matches!(
+            camera.render(&[1; 4], shape, &[(0.0, 2.0)], 1),
+            Err(CoreError::OutOfBounds {
+                name: "positions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            camera.render(&[1; 4], shape, &[(f64::NAN, 0.0)], 1),
+            Err(CoreError::InvalidArgument {
+                name: "positions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            camera.render(&[1; 4], shape, &[(0.0, 0.0)], 0),
+            Err(CoreError::InvalidArgument {
+                name: "threads",
+                ..
+            })
+        ));
         assert!(camera.column_hit(&[1; 4], shape, (0.0, 0.0), 512).is_err());
     }
 }

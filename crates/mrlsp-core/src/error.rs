@@ -13,18 +13,25 @@ pub enum CoreError {
 
 impl CoreError {
     pub(crate) fn invalid(name: &'static str, message: impl Into<String>) -> Self {
-        CoreError::InvalidArgument { name, message: message.into() }
+        CoreError::InvalidArgument {
+            name,
+            message: message.into(),
+        }
     }
 
     pub(crate) fn out_of_bounds(name: &'static str, message: impl Into<String>) -> Self {
-        CoreError::OutOfBounds { name, message: message.into() }
+        CoreError::OutOfBounds {
+            name,
+            message: message.into(),
+        }
     }
 }
 
 impl fmt::Display for CoreError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CoreError::InvalidArgument { name, message } | CoreError::OutOfBounds { name, message } => {
+            CoreError::InvalidArgument { name, message }
+            | CoreError::OutOfBounds { name, message } => {
                 write!(f, "{name}: {message}")
             }
         }

@@ -15,7 +15,6 @@ pub const FREE: i8 = 0;
 /// Cell value of the known map: observed occupied.
 pub const OCCUPIED: i8 = 1;
 
-
 /// One frontier: a connected set of frontier cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frontier {
@@ -32,7 +31,13 @@ pub fn check_known(known: &[i8], shape: Shape) -> Result<(), CoreError> {
     if known.len() != shape.len() {
         return Err(CoreError::invalid(
             "known",
-            format!("has {} cells but the grid is {} x {} = {}", known.len(), shape.rows, shape.cols, shape.len()),
+            format!(
+                "has {} cells but the grid is {} x {} = {}",
+                known.len(),
+                shape.rows,
+                shape.cols,
+                shape.len()
+            ),
         ));
     }
     if let Some(index) = known.iter().position(|v| !(UNKNOWN..=OCCUPIED).contains(v)) {
@@ -48,12 +53,19 @@ pub fn check_known(known: &[i8], shape: Shape) -> Result<(), CoreError> {
     Ok(())
 }
 
-fn check_cells(name: &'static str, cells: &[(usize, usize)], shape: Shape) -> Result<(), CoreError> {
+fn check_cells(
+    name: &'static str,
+    cells: &[(usize, usize)],
+    shape: Shape,
+) -> Result<(), CoreError> {
     for &(row, col) in cells {
         if row >= shape.rows || col >= shape.cols {
             return Err(CoreError::out_of_bounds(
                 name,
-                format!("cell ({row}, {col}) is outside the {} x {} grid", shape.rows, shape.cols),
+                format!(
+                    "cell ({row}, {col}) is outside the {} x {} grid",
+                    shape.rows, shape.cols
+                ),
             ));
         }
     }
@@ -68,7 +80,10 @@ pub fn frontier_mask(known: &[i8], shape: Shape) -> Result<Vec<u8>, CoreError> {
     // then across the rows, in whole-row slice operations.
     let mut across = vec![0u8; shape.len()];
     let mut free = vec![0u8; cols];
-    for (line, out) in known.chunks_exact(cols.max(1)).zip(across.chunks_exact_mut(cols.max(1))) {
+    for (line, out) in known
+        .chunks_exact(cols.max(1))
+        .zip(across.chunks_exact_mut(cols.max(1)))
+    {
         for (f, &v) in free.iter_mut().zip(line) {
             *f = u8::from(v == FREE);
         }
@@ -85,7 +100,12 @@ pub fn frontier_mask(known: &[i8], shape: Shape) -> Result<Vec<u8>, CoreError> {
         let near = |r: usize| &across[r * cols..(r + 1) * cols];
         let (above, here) = (near(row.saturating_sub(1)), near(row));
         let below = near((row + 1).min(rows - 1));
-        for (((m, &a), &h), &b) in mask[row * cols..(row + 1) * cols].iter_mut().zip(above).zip(here).zip(below) {
+        for (((m, &a), &h), &b) in mask[row * cols..(row + 1) * cols]
+            .iter_mut()
+            .zip(above)
+            .zip(here)
+            .zip(below)
+        {
             *m &= a | h | b;
         }
     }
@@ -107,7 +127,9 @@ pub fn extract_frontiers(known: &[i8], shape: Shape) -> Result<Vec<Frontier>, Co
         .map(|cells| {
             // Integer sums are exact in f64 for any grid that fits in memory.
             let k = cells.len() as f64;
-            let (sum_row, sum_col) = cells.iter().fold((0.0, 0.0), |(a, b), &(r, c)| (a + r as f64, b + c as f64));
+            let (sum_row, sum_col) = cells
+                .iter()
+                .fold((0.0, 0.0), |(a, b), &(r, c)| (a + r as f64, b + c as f64));
             let centroid = (sum_row / k, sum_col / k);
             let mut point = cells[0];
             let mut best = f64::INFINITY;
@@ -119,7 +141,11 @@ pub fn extract_frontiers(known: &[i8], shape: Shape) -> Result<Vec<Frontier>, Co
                     point = (row, col);
                 }
             }
-            Frontier { cells, centroid, point }
+            Frontier {
+                cells,
+                centroid,
+                point,
+            }
         })
         .collect())
 }
@@ -197,13 +223,22 @@ impl Job<'_> {
     fn run(&self, shape: Shape, worker: &mut Worker) -> Result<Vec<f64>, CoreError> {
         worker.field.resize(shape.len(), 0.0);
         let targets = self.targets(shape);
-        worker.workspace.distances_until_into(self.mask, shape, &[self.source], &targets, &mut worker.field)?;
+        worker.workspace.distances_until_into(
+            self.mask,
+            shape,
+            &[self.source],
+            &targets,
+            &mut worker.field,
+        )?;
         let field = &worker.field;
         let at = |(row, col): (usize, usize)| field[shape.index(row, col)];
         Ok(match self.readout {
             Readout::At(cells) => cells.iter().map(|&cell| at(cell)).collect(),
             Readout::After(cells, skip) => cells[skip + 1..].iter().map(|&cell| at(cell)).collect(),
-            Readout::From(cells) => cells.iter().map(|&cell| self.distance_from(shape, field, cell)).collect(),
+            Readout::From(cells) => cells
+                .iter()
+                .map(|&cell| self.distance_from(shape, field, cell))
+                .collect(),
         })
     }
 
@@ -213,7 +248,8 @@ impl Job<'_> {
             Readout::At(cells) => cells.to_vec(),
             Readout::After(cells, skip) => cells[skip + 1..].to_vec(),
             Readout::From(cells) => {
-                let traversable = |(row, col): (usize, usize)| self.mask[shape.index(row, col)] != 0;
+                let traversable =
+                    |(row, col): (usize, usize)| self.mask[shape.index(row, col)] != 0;
                 if !traversable(self.source) {
                     return Vec::new();
                 }
@@ -223,7 +259,12 @@ impl Job<'_> {
                         out.push(cell);
                         continue;
                     }
-                    out.extend(shape.neighbours(cell.0, cell.1).map(|(r, c, _)| (r, c)).filter(|&n| traversable(n)));
+                    out.extend(
+                        shape
+                            .neighbours(cell.0, cell.1)
+                            .map(|(r, c, _)| (r, c))
+                            .filter(|&n| traversable(n)),
+                    );
                 }
                 out
             }
@@ -255,8 +296,14 @@ impl Job<'_> {
 
 /// Run `jobs` one after the other on one thread. (Two threads were no faster once
 /// each search stops at its targets, and the leaderboard runs a process per core.)
-fn run_jobs(jobs: &[Job<'_>], shape: Shape, workspace: &mut SubgoalWorkspace) -> Result<Vec<Vec<f64>>, CoreError> {
-    jobs.iter().map(|job| job.run(shape, &mut workspace.worker)).collect()
+fn run_jobs(
+    jobs: &[Job<'_>],
+    shape: Shape,
+    workspace: &mut SubgoalWorkspace,
+) -> Result<Vec<Vec<f64>>, CoreError> {
+    jobs.iter()
+        .map(|job| job.run(shape, &mut workspace.worker))
+        .collect()
 }
 
 /// Every distance the subgoal planners need, in one call (n robots, m frontiers).
@@ -290,19 +337,35 @@ pub fn subgoal_distances(
 
     let mut jobs = Vec::new();
     if m > 0 {
-        jobs.push(Job { mask: &unknown, source: query.goal, readout: Readout::At(points) });
+        jobs.push(Job {
+            mask: &unknown,
+            source: query.goal,
+            readout: Readout::At(points),
+        });
         for &robot in query.robots {
-            jobs.push(Job { mask: &known_space, source: robot, readout: Readout::At(points) });
+            jobs.push(Job {
+                mask: &known_space,
+                source: robot,
+                readout: Readout::At(points),
+            });
         }
     }
     if n > 0 {
-        jobs.push(Job { mask: &optimistic, source: query.goal, readout: Readout::From(query.robots) });
+        jobs.push(Job {
+            mask: &optimistic,
+            source: query.goal,
+            readout: Readout::From(query.robots),
+        });
     }
     if query.between_frontiers {
         // The graph is undirected and frontier points are traversable, so the upper
         // triangle suffices and the mirror makes the matrix exactly symmetric.
         for (i, &point) in points.iter().enumerate().take(m.saturating_sub(1)) {
-            jobs.push(Job { mask: &known_space, source: point, readout: Readout::After(points, i) });
+            jobs.push(Job {
+                mask: &known_space,
+                source: point,
+                readout: Readout::After(points, i),
+            });
         }
     }
     let mut results = run_jobs(&jobs, shape, workspace)?.into_iter();
@@ -323,7 +386,12 @@ pub fn subgoal_distances(
         }
         matrix
     });
-    Ok(SubgoalDistances { robot_to_frontier, frontier_to_goal, frontier_to_frontier, robot_to_goal })
+    Ok(SubgoalDistances {
+        robot_to_frontier,
+        frontier_to_goal,
+        frontier_to_frontier,
+        robot_to_goal,
+    })
 }
 
 #[cfg(test)]
@@ -333,7 +401,11 @@ mod tests {
 
     /// `?` unknown, `.` free, `#` occupied.
     fn map(text: &str) -> (Vec<i8>, Shape) {
-        let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        let lines: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
         let shape = Shape::new(lines.len(), lines[0].len());
         let cells = lines
             .iter()
@@ -350,16 +422,17 @@ mod tests {
 
     #[test]
     fn corridor_with_two_frontiers() {
-        let (known, shape) = map(
-            "
+        let (known, shape) = map("
             ???????
             #.....#
             ???????
-            ",
-        );
+            ");
         let frontiers = extract_frontiers(&known, shape).unwrap();
         assert_eq!(frontiers.len(), 2);
-        assert_eq!(frontiers[0].cells, (0..7).map(|c| (0, c)).collect::<Vec<_>>());
+        assert_eq!(
+            frontiers[0].cells,
+            (0..7).map(|c| (0, c)).collect::<Vec<_>>()
+        );
         assert_eq!(frontiers[0].centroid, (0.0, 3.0));
         assert_eq!(frontiers[0].point, (0, 3));
         assert_eq!(frontiers[1].point, (2, 3));
@@ -387,15 +460,27 @@ mod tests {
         let mut state = 7u64;
         let known: Vec<i8> = (0..shape.len())
             .map(|_| {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((state >> 33) % 3) as i8 - 1
             })
             .collect();
         let frontiers = extract_frontiers(&known, shape).unwrap();
         let points: Vec<_> = frontiers.iter().take(6).map(|f| f.point).collect();
-        let cells: Vec<_> = frontiers.iter().take(6).flat_map(|f| f.cells.clone()).collect();
+        let cells: Vec<_> = frontiers
+            .iter()
+            .take(6)
+            .flat_map(|f| f.cells.clone())
+            .collect();
         let robots = [(3, 4), (100, 100), (149, 0)];
-        let query = SubgoalQuery { robots: &robots, frontier_points: &points, frontier_cells: &cells, goal: (70, 60), between_frontiers: true };
+        let query = SubgoalQuery {
+            robots: &robots,
+            frontier_points: &points,
+            frontier_cells: &cells,
+            goal: (70, 60),
+            between_frontiers: true,
+        };
         let d = subgoal_distances(&known, shape, &query, &mut SubgoalWorkspace::new()).unwrap();
         let mut known_space: Vec<u8> = known.iter().map(|&v| u8::from(v == FREE)).collect();
         for &(r, c) in &cells {
@@ -404,7 +489,10 @@ mod tests {
         for (i, &robot) in robots.iter().enumerate() {
             let field = distance_field(&known_space, shape, &[robot]).unwrap();
             for (j, &(r, c)) in points.iter().enumerate() {
-                assert_eq!(d.robot_to_frontier[i * points.len() + j], field[shape.index(r, c)]);
+                assert_eq!(
+                    d.robot_to_frontier[i * points.len() + j],
+                    field[shape.index(r, c)]
+                );
             }
         }
         // A reused workspace gives the same numbers as a fresh one.
@@ -412,26 +500,52 @@ mod tests {
         let small_known = &known[..small.len()];
         let fs = extract_frontiers(small_known, small).unwrap();
         let points: Vec<_> = fs.iter().map(|f| f.point).collect();
-        let query = SubgoalQuery { robots: &[(0, 0)], frontier_points: &points, frontier_cells: &[], goal: (39, 29), between_frontiers: true };
-        let once = subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
-        let twice = subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
+        let query = SubgoalQuery {
+            robots: &[(0, 0)],
+            frontier_points: &points,
+            frontier_cells: &[],
+            goal: (39, 29),
+            between_frontiers: true,
+        };
+        let once =
+            subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
+        let twice =
+            subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
         assert_eq!(once, twice);
     }
 
     #[test]
     fn bad_inputs_are_errors() {
         let (known, shape) = map("?.#");
-        assert!(matches!(frontier_mask(&known, Shape::new(2, 2)), Err(CoreError::InvalidArgument { name: "known", .. })));
-        assert!(matches!(extract_frontiers(&[0, 2, 0], shape), Err(CoreError::InvalidArgument { name: "known", .. })));
+        assert!(matches!(
+            frontier_mask(&known, Shape::new(2, 2)),
+            Err(CoreError::InvalidArgument { name: "known", .. })
+        ));
+        assert!(matches!(
+            extract_frontiers(&[0, 2, 0], shape),
+            Err(CoreError::InvalidArgument { name: "known", .. })
+        ));
         let mut ws = SubgoalWorkspace::new();
-        let query = |robots, goal| SubgoalQuery { robots, frontier_points: &[], frontier_cells: &[], goal, between_frontiers: false };
+        let query = |robots, goal| SubgoalQuery {
+            robots,
+            frontier_points: &[],
+            frontier_cells: &[],
+            goal,
+            between_frontiers: false,
+        };
         assert!(matches!(
             subgoal_distances(&known, shape, &query(&[(1, 0)], (0, 0)), &mut ws),
-            Err(CoreError::OutOfBounds { name: "robot_cells", .. })
+            Err(CoreError::OutOfBounds {
+                name: "robot_cells",
+                ..
+            })
         ));
         assert!(matches!(
             subgoal_distances(&known, shape, &query(&[], (0, 3)), &mut ws),
-            Err(CoreError::OutOfBounds { name: "goal_cell", .. })
+            Err(CoreError::OutOfBounds {
+                name: "goal_cell",
+                ..
+            })
         ));
         let empty = subgoal_distances(&known, shape, &query(&[], (0, 0)), &mut ws).unwrap();
         assert!(empty.robot_to_goal.is_empty() && empty.frontier_to_frontier.is_none());

@@ -59,17 +59,29 @@ impl Shape {
 
     /// The 8-neighbours `(row, col, step cost)` of `(row, col)` inside the grid, in
     /// [`NEIGHBOURS_8`] order.
-    pub(crate) fn neighbours(self, row: usize, col: usize) -> impl Iterator<Item = (usize, usize, f64)> {
+    pub(crate) fn neighbours(
+        self,
+        row: usize,
+        col: usize,
+    ) -> impl Iterator<Item = (usize, usize, f64)> {
         NEIGHBOURS_8
             .iter()
-            .filter_map(move |&(d_row, d_col, step)| self.offset(row, col, d_row, d_col).map(|(r, c)| (r, c, step)))
+            .filter_map(move |&(d_row, d_col, step)| {
+                self.offset(row, col, d_row, d_col)
+                    .map(|(r, c)| (r, c, step))
+            })
     }
 
     fn check_len(&self, name: &'static str, len: usize) -> Result<(), CoreError> {
         if len != self.len() {
             return Err(CoreError::invalid(
                 name,
-                format!("has {len} cells but the grid is {} x {} = {}", self.rows, self.cols, self.len()),
+                format!(
+                    "has {len} cells but the grid is {} x {} = {}",
+                    self.rows,
+                    self.cols,
+                    self.len()
+                ),
             ));
         }
         Ok(())
@@ -79,7 +91,10 @@ impl Shape {
         if row >= self.rows || col >= self.cols {
             return Err(CoreError::out_of_bounds(
                 name,
-                format!("cell ({row}, {col}) is outside the {} x {} grid", self.rows, self.cols),
+                format!(
+                    "cell ({row}, {col}) is outside the {} x {} grid",
+                    self.rows, self.cols
+                ),
             ));
         }
         Ok(())
@@ -224,7 +239,9 @@ impl DistanceWorkspace {
         // is final from the start, and waiting for it would search all the sources reach.
         let flat: Vec<usize> = targets
             .iter()
-            .filter(|&&cell| traversable[shape.index(cell.0, cell.1)] != 0 || sources.contains(&cell))
+            .filter(|&&cell| {
+                traversable[shape.index(cell.0, cell.1)] != 0 || sources.contains(&cell)
+            })
             .map(|&(row, col)| shape.index(row, col))
             .collect();
         self.search(traversable, shape, sources, Some(flat), out)
@@ -242,7 +259,10 @@ impl DistanceWorkspace {
         shape.check_len("traversable", traversable.len())?;
         shape.check_len("out", out.len())?;
         if sources.is_empty() {
-            return Err(CoreError::invalid("sources", "needs at least one (row, col) cell"));
+            return Err(CoreError::invalid(
+                "sources",
+                "needs at least one (row, col) cell",
+            ));
         }
         for &(row, col) in sources {
             shape.check_cell("sources", row, col)?;
@@ -250,7 +270,10 @@ impl DistanceWorkspace {
         let width = shape.cols + 2;
         let framed_len = (shape.rows + 2) * width;
         if framed_len > u32::MAX as usize {
-            return Err(CoreError::invalid("traversable", "has too many cells (at most about 4e9)"));
+            return Err(CoreError::invalid(
+                "traversable",
+                "has too many cells (at most about 4e9)",
+            ));
         }
         // Traversability is read from a copy framed by one ring of blocked cells, so that
         // no neighbour needs a bounds check; `out` is indexed without the frame.
@@ -266,7 +289,12 @@ impl DistanceWorkspace {
         }
         let (w, c) = (width as isize, shape.cols as isize);
         let side = [(-w, -c), (-1, -1), (1, 1), (w, c)];
-        let diagonal = [(-w - 1, -c - 1), (-w + 1, -c + 1), (w - 1, c - 1), (w + 1, c + 1)];
+        let diagonal = [
+            (-w - 1, -c - 1),
+            (-w + 1, -c + 1),
+            (w - 1, c - 1),
+            (w + 1, c + 1),
+        ];
         out.fill(f64::INFINITY);
         let queues = &mut self.queues;
         for queue in queues.iter_mut() {
@@ -275,7 +303,9 @@ impl DistanceWorkspace {
         for &(row, col) in sources {
             let index = shape.index(row, col);
             out[index] = 0.0;
-            queues[0].entries.push((0.0, ((row + 1) * width + col + 1) as u32, index as u32));
+            queues[0]
+                .entries
+                .push((0.0, ((row + 1) * width + col + 1) as u32, index as u32));
         }
         let mut next_check = 0.0;
         let mut pockets_checked = false;
@@ -290,7 +320,9 @@ impl DistanceWorkspace {
                 2
             };
             let queue = &mut queues[which];
-            let Some(&(d, framed, index)) = queue.entries.get(queue.head) else { break };
+            let Some(&(d, framed, index)) = queue.entries.get(queue.head) else {
+                break;
+            };
             // `d` is the smallest distance left in the queues, and a relaxation adds at
             // least 1, so a target at or below it can no longer improve.
             if let Some(targets) = targets.as_mut() {
@@ -301,7 +333,11 @@ impl DistanceWorkspace {
                         // far final and the rest not reached yet: drop those walled in a
                         // small pocket that no path enters (unseen space enclosed by seen
                         // space, say), once. Targets of one component share its verdict.
-                        let reached = targets.iter().map(|&t| out[t]).filter(|v| v.is_finite()).fold(0.0, f64::max);
+                        let reached = targets
+                            .iter()
+                            .map(|&t| out[t])
+                            .filter(|v| v.is_finite())
+                            .fold(0.0, f64::max);
                         if reached <= d {
                             pockets_checked = true;
                             let pocket = &mut self.pocket;
@@ -312,7 +348,9 @@ impl DistanceWorkspace {
                                     return true;
                                 }
                                 let seen = pocket.seen[t];
-                                if let Some(&(_, closed)) = verdicts.iter().find(|v| v.0 == seen && seen > first) {
+                                if let Some(&(_, closed)) =
+                                    verdicts.iter().find(|v| v.0 == seen && seen > first)
+                                {
                                     return !closed;
                                 }
                                 let closed = pocket.closed(traversable, shape, t, out);
@@ -326,7 +364,11 @@ impl DistanceWorkspace {
                         break;
                     }
                     // An unreached target (infinite) is checked again one cell further on.
-                    next_check = if largest.is_finite() { largest } else { d + 1.0 };
+                    next_check = if largest.is_finite() {
+                        largest
+                    } else {
+                        d + 1.0
+                    };
                 }
             }
             queue.head += 1;
@@ -345,7 +387,9 @@ impl DistanceWorkspace {
                     let next = (index as isize + offset) as usize;
                     if candidate < out[next] {
                         out[next] = candidate;
-                        queues[target].entries.push((candidate, next_framed as u32, next as u32));
+                        queues[target]
+                            .entries
+                            .push((candidate, next_framed as u32, next as u32));
                     }
                 }
             }
@@ -361,7 +405,11 @@ impl DistanceWorkspace {
 /// cells. A diagonal step needs only its two end cells traversable (as scikit-image's
 /// `MCP_Geometric`). Unreachable cells are `f64::INFINITY`. To compute many fields,
 /// reuse a [`DistanceWorkspace`].
-pub fn distance_field(traversable: &[u8], shape: Shape, sources: &[(usize, usize)]) -> Result<Vec<f64>, CoreError> {
+pub fn distance_field(
+    traversable: &[u8],
+    shape: Shape,
+    sources: &[(usize, usize)],
+) -> Result<Vec<f64>, CoreError> {
     let mut out = vec![0.0; traversable.len()];
     DistanceWorkspace::new().distance_field_into(traversable, shape, sources, &mut out)?;
     Ok(out)
@@ -372,22 +420,34 @@ pub fn distance_field(traversable: &[u8], shape: Shape, sources: &[(usize, usize
 /// Returns the cells from a source (distance 0) to `target`, each 8-adjacent to the
 /// next. From each cell the path steps to the neighbour that minimises
 /// `dist[neighbour] + step`, the predecessor on a shortest path when `dist` is exact.
-pub fn shortest_path(dist: &[f64], shape: Shape, target: (usize, usize)) -> Result<Vec<(usize, usize)>, CoreError> {
+pub fn shortest_path(
+    dist: &[f64],
+    shape: Shape,
+    target: (usize, usize),
+) -> Result<Vec<(usize, usize)>, CoreError> {
     shape.check_len("distances", dist.len())?;
     shape.check_cell("target", target.0, target.1)?;
     if dist.iter().any(|d| d.is_nan() || *d < 0.0) {
-        return Err(CoreError::invalid("distances", "must hold non-negative numbers or inf, found NaN or a negative"));
+        return Err(CoreError::invalid(
+            "distances",
+            "must hold non-negative numbers or inf, found NaN or a negative",
+        ));
     }
     let (mut row, mut col) = target;
     if !dist[shape.index(row, col)].is_finite() {
-        return Err(CoreError::invalid("target", format!("cell ({row}, {col}) is unreachable (distance inf)")));
+        return Err(CoreError::invalid(
+            "target",
+            format!("cell ({row}, {col}) is unreachable (distance inf)"),
+        ));
     }
     let mut path = vec![(row, col)];
     while dist[shape.index(row, col)] > 0.0 {
         let here = dist[shape.index(row, col)];
         let mut best: Option<(f64, usize, usize)> = None;
         for &(d_row, d_col, step) in &NEIGHBOURS_8 {
-            let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
+            let Some((r, c)) = shape.offset(row, col, d_row, d_col) else {
+                continue;
+            };
             let via = dist[shape.index(r, c)] + step;
             if best.map_or(true, |(b, _, _)| via < b) {
                 best = Some((via, r, c));
@@ -402,7 +462,9 @@ pub fn shortest_path(dist: &[f64], shape: Shape, target: (usize, usize)) -> Resu
             _ => {
                 return Err(CoreError::invalid(
                     "distances",
-                    format!("is not a distance field: no descent from ({row}, {col}) towards a source"),
+                    format!(
+                        "is not a distance field: no descent from ({row}, {col}) towards a source"
+                    ),
                 ))
             }
         }
@@ -415,7 +477,10 @@ pub fn shortest_path(dist: &[f64], shape: Shape, target: (usize, usize)) -> Resu
 pub fn inflate(occupied: &[u8], shape: Shape, radius_cells: f64) -> Result<Vec<u8>, CoreError> {
     shape.check_len("occupied", occupied.len())?;
     if !radius_cells.is_finite() || radius_cells < 0.0 {
-        return Err(CoreError::invalid("radius_cells", format!("must be finite and >= 0, got {radius_cells}")));
+        return Err(CoreError::invalid(
+            "radius_cells",
+            format!("must be finite and >= 0, got {radius_cells}"),
+        ));
     }
     let reach = radius_cells.floor() as isize;
     let limit = radius_cells * radius_cells;
@@ -436,7 +501,9 @@ pub fn inflate(occupied: &[u8], shape: Shape, radius_cells: f64) -> Result<Vec<u
             // The occupied cell nearest any free cell has a free side neighbour, so
             // stamping the disc around such boundary cells alone is exact.
             let boundary = NEIGHBOURS_8[..4].iter().any(|&(d_row, d_col, _)| {
-                shape.offset(row, col, d_row, d_col).is_some_and(|(r, c)| occupied[shape.index(r, c)] == 0)
+                shape
+                    .offset(row, col, d_row, d_col)
+                    .is_some_and(|(r, c)| occupied[shape.index(r, c)] == 0)
             });
             if !boundary {
                 continue;
@@ -455,15 +522,27 @@ pub fn inflate(occupied: &[u8], shape: Shape, radius_cells: f64) -> Result<Vec<u
 ///
 /// Returns `(labels, count)`: 0 for zero cells, `1..=count` for components numbered in
 /// the raster order of their first cell. `connectivity` is 4 or 8.
-pub fn connected_components(mask: &[u8], shape: Shape, connectivity: u32) -> Result<(Vec<i32>, usize), CoreError> {
+pub fn connected_components(
+    mask: &[u8],
+    shape: Shape,
+    connectivity: u32,
+) -> Result<(Vec<i32>, usize), CoreError> {
     shape.check_len("mask", mask.len())?;
     let neighbours = match connectivity {
         4 => &NEIGHBOURS_8[..4],
         8 => &NEIGHBOURS_8[..],
-        other => return Err(CoreError::invalid("connectivity", format!("must be 4 or 8, got {other}"))),
+        other => {
+            return Err(CoreError::invalid(
+                "connectivity",
+                format!("must be 4 or 8, got {other}"),
+            ))
+        }
     };
     if shape.len() > i32::MAX as usize {
-        return Err(CoreError::invalid("mask", "has too many cells for int32 labels"));
+        return Err(CoreError::invalid(
+            "mask",
+            "has too many cells for int32 labels",
+        ));
     }
     let mut labels = vec![0i32; shape.len()];
     let mut count = 0usize;
@@ -479,7 +558,9 @@ pub fn connected_components(mask: &[u8], shape: Shape, connectivity: u32) -> Res
         while let Some(index) = queue.pop_front() {
             let (row, col) = (index / shape.cols, index % shape.cols);
             for &(d_row, d_col, _) in neighbours {
-                let Some((r, c)) = shape.offset(row, col, d_row, d_col) else { continue };
+                let Some((r, c)) = shape.offset(row, col, d_row, d_col) else {
+                    continue;
+                };
                 let next = shape.index(r, c);
                 if mask[next] != 0 && labels[next] == 0 {
                     labels[next] = label;
@@ -498,9 +579,16 @@ mod tests {
     const EPS: f64 = 1e-12;
 
     fn grid(text: &str) -> (Vec<u8>, Shape) {
-        let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        let lines: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
         let shape = Shape::new(lines.len(), lines[0].len());
-        let cells = lines.iter().flat_map(|l| l.bytes().map(|b| u8::from(b == b'.'))).collect();
+        let cells = lines
+            .iter()
+            .flat_map(|l| l.bytes().map(|b| u8::from(b == b'.')))
+            .collect();
         (cells, shape)
     }
 
@@ -575,12 +663,15 @@ mod tests {
             let mut state = seed;
             let cells: Vec<u8> = (0..shape.len())
                 .map(|_| {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     u8::from((state >> 33) % 4 != 0)
                 })
                 .collect();
             let mut out = vec![-7.0; shape.len()];
-            ws.distance_field_into(&cells, shape, &[(0, 0), (rows - 1, cols - 1)], &mut out).unwrap();
+            ws.distance_field_into(&cells, shape, &[(0, 0), (rows - 1, cols - 1)], &mut out)
+                .unwrap();
             let fresh = distance_field(&cells, shape, &[(0, 0), (rows - 1, cols - 1)]).unwrap();
             assert_eq!(out, fresh);
         }
@@ -594,35 +685,58 @@ mod tests {
         let mut ws = DistanceWorkspace::new();
         let mut state = 99u64;
         let mut next = |bound: u64| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 33) % bound
         };
         let mut stopped_early = 0;
         for trial in 0..200 {
             let shape = Shape::new(5 + next(40) as usize, 5 + next(40) as usize);
             let cells: Vec<u8> = (0..shape.len()).map(|_| u8::from(next(4) != 0)).collect();
-            let mut cell = || (next(shape.rows as u64) as usize, next(shape.cols as u64) as usize);
+            let mut cell = || {
+                (
+                    next(shape.rows as u64) as usize,
+                    next(shape.cols as u64) as usize,
+                )
+            };
             let sources: Vec<_> = (0..1 + trial % 3).map(|_| cell()).collect();
             let targets: Vec<_> = (0..trial % 6).map(|_| cell()).collect();
             let full = distance_field(&cells, shape, &sources).unwrap();
             let mut out = vec![-7.0; shape.len()];
-            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out).unwrap();
+            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out)
+                .unwrap();
             for &(row, col) in &targets {
                 let k = shape.index(row, col);
-                assert_eq!(out[k].to_bits(), full[k].to_bits(), "trial {trial} target {:?}", (row, col));
+                assert_eq!(
+                    out[k].to_bits(),
+                    full[k].to_bits(),
+                    "trial {trial} target {:?}",
+                    (row, col)
+                );
             }
             // Elsewhere: the full value, or a larger tentative one, or infinity.
             assert!(out.iter().zip(&full).all(|(o, f)| o >= f));
             stopped_early += usize::from(out != full);
         }
-        assert!(stopped_early > 50, "the search stopped early in only {stopped_early} of 200 trials");
+        assert!(
+            stopped_early > 50,
+            "the search stopped early in only {stopped_early} of 200 trials"
+        );
         // Large grids with many walled-in pockets, where the pocket test runs.
         let mut dropped = 0;
         for trial in 0..40 {
             let shape = Shape::new(150 + next(100) as usize, 150 + next(100) as usize);
             let walls = 30 + next(15);
-            let mut cells: Vec<u8> = (0..shape.len()).map(|_| u8::from(next(100) >= walls)).collect();
-            let mut cell = || (next(shape.rows as u64 - 5) as usize, next(shape.cols as u64 - 5) as usize);
+            let mut cells: Vec<u8> = (0..shape.len())
+                .map(|_| u8::from(next(100) >= walls))
+                .collect();
+            let mut cell = || {
+                (
+                    next(shape.rows as u64 - 5) as usize,
+                    next(shape.cols as u64 - 5) as usize,
+                )
+            };
             let sources: Vec<_> = (0..1 + trial % 3).map(|_| cell()).collect();
             let mut targets: Vec<_> = (0..1 + trial % 10).map(|_| cell()).collect();
             // Walled-in 3 x 3 pockets (sources drawn later may land inside one).
@@ -636,24 +750,40 @@ mod tests {
                 }
                 targets.push((row + 2, col + 2));
             }
-            let sources: Vec<_> = sources.into_iter().chain((trial % 7 == 0).then(&mut cell)).collect();
+            let sources: Vec<_> = sources
+                .into_iter()
+                .chain((trial % 7 == 0).then(&mut cell))
+                .collect();
             let full = distance_field(&cells, shape, &sources).unwrap();
             let mut out = vec![-7.0; shape.len()];
-            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out).unwrap();
+            ws.distances_until_into(&cells, shape, &sources, &targets, &mut out)
+                .unwrap();
             for &(row, col) in &targets {
                 let k = shape.index(row, col);
-                assert_eq!(out[k].to_bits(), full[k].to_bits(), "large trial {trial} target {:?}", (row, col));
+                assert_eq!(
+                    out[k].to_bits(),
+                    full[k].to_bits(),
+                    "large trial {trial} target {:?}",
+                    (row, col)
+                );
             }
             // Unreachable traversable targets, yet a search that stopped early.
-            let unreachable = targets.iter().any(|&(r, c)| cells[shape.index(r, c)] != 0 && full[shape.index(r, c)].is_infinite());
+            let unreachable = targets.iter().any(|&(r, c)| {
+                cells[shape.index(r, c)] != 0 && full[shape.index(r, c)].is_infinite()
+            });
             let settled = |field: &[f64]| field.iter().filter(|v| v.is_finite()).count();
             dropped += usize::from(unreachable && settled(&out) < settled(&full));
         }
-        assert!(dropped > 5, "pockets were skipped in only {dropped} of 40 trials");
+        assert!(
+            dropped > 5,
+            "pockets were skipped in only {dropped} of 40 trials"
+        );
         // Bad targets are errors.
         let shape = Shape::new(2, 2);
         let mut out = vec![0.0; 4];
-        assert!(ws.distances_until_into(&[1; 4], shape, &[(0, 0)], &[(2, 0)], &mut out).is_err());
+        assert!(ws
+            .distances_until_into(&[1; 4], shape, &[(0, 0)], &[(2, 0)], &mut out)
+            .is_err());
     }
 
     #[test]
@@ -671,14 +801,18 @@ mod tests {
         let mut ws = DistanceWorkspace::new();
         let mut out = vec![0.0; shape.len()];
         let targets = [(3, 4), (392, 392), (394, 394)];
-        ws.distances_until_into(&cells, shape, &[(0, 0)], &targets, &mut out).unwrap();
+        ws.distances_until_into(&cells, shape, &[(0, 0)], &targets, &mut out)
+            .unwrap();
         assert!((out[shape.index(3, 4)] - (3.0 * DIAGONAL_COST + 1.0)).abs() < EPS);
-        assert!(out[shape.index(392, 392)].is_infinite() && out[shape.index(394, 394)].is_infinite());
+        assert!(
+            out[shape.index(392, 392)].is_infinite() && out[shape.index(394, 394)].is_infinite()
+        );
         // The search stopped after about POCKET_TRIGGER cells, far from the pocket.
         let searched = out.iter().filter(|v| v.is_finite()).count();
         assert!(searched < 2 * POCKET_TRIGGER, "{searched} cells searched");
         // A pocket with a way in (the source inside it) is searched as usual.
-        ws.distances_until_into(&cells, shape, &[(391, 391)], &[(393, 393)], &mut out).unwrap();
+        ws.distances_until_into(&cells, shape, &[(391, 391)], &[(393, 393)], &mut out)
+            .unwrap();
         assert!((out[shape.index(393, 393)] - 2.0 * DIAGONAL_COST).abs() < EPS);
     }
 
@@ -708,9 +842,27 @@ mod tests {
     #[test]
     fn bad_inputs_are_errors_not_panics() {
         let shape = Shape::new(2, 2);
-        assert!(matches!(distance_field(&[1; 3], shape, &[(0, 0)]), Err(CoreError::InvalidArgument { name: "traversable", .. })));
-        assert!(matches!(distance_field(&[1; 4], shape, &[]), Err(CoreError::InvalidArgument { name: "sources", .. })));
-        assert!(matches!(distance_field(&[1; 4], shape, &[(2, 0)]), Err(CoreError::OutOfBounds { name: "sources", .. })));
+        assert!(matches!(
+            distance_field(&[1; 3], shape, &[(0, 0)]),
+            Err(CoreError::InvalidArgument {
+                name: "traversable",
+                ..
+            })
+        ));
+        assert!(matches!(
+            distance_field(&[1; 4], shape, &[]),
+            Err(CoreError::InvalidArgument {
+                name: "sources",
+                ..
+            })
+        ));
+        assert!(matches!(
+            distance_field(&[1; 4], shape, &[(2, 0)]),
+            Err(CoreError::OutOfBounds {
+                name: "sources",
+                ..
+            })
+        ));
         let dist = vec![0.0, f64::INFINITY, 1.0, 2.0];
         assert!(shortest_path(&dist, shape, (0, 1)).is_err());
         assert!(shortest_path(&dist, shape, (5, 5)).is_err());
@@ -733,7 +885,11 @@ mod tests {
         for row in 0..7 {
             for col in 0..7 {
                 let d2 = (row as f64 - 3.0).powi(2) + (col as f64 - 3.0).powi(2);
-                assert_eq!(out[shape.index(row, col)] == 1, d2 <= 4.0, "cell ({row}, {col})");
+                assert_eq!(
+                    out[shape.index(row, col)] == 1,
+                    d2 <= 4.0,
+                    "cell ({row}, {col})"
+                );
             }
         }
         assert_eq!(inflate(&occ, shape, 0.0).unwrap(), occ);
@@ -753,6 +909,9 @@ mod tests {
         assert_eq!(labels4, vec![1, 0, 2, 0, 3, 0, 3, 3, 3]);
         let (labels8, n8) = connected_components(&cells, shape, 8).unwrap();
         assert_eq!(n8, 1);
-        assert!(labels8.iter().zip(&cells).all(|(l, c)| (*l == 1) == (*c == 1)));
+        assert!(labels8
+            .iter()
+            .zip(&cells)
+            .all(|(l, c)| (*l == 1) == (*c == 1)));
     }
 }

@@ -55,7 +55,11 @@ impl Node {
             flags |= if offset.0 < parent.0 { UP } else { 0 };
             flags |= if offset.1 < parent.1 { LEFT } else { 0 };
         }
-        Node { d_row: offset.0, d_col: offset.1, end_and_flags: flags }
+        Node {
+            d_row: offset.0,
+            d_col: offset.1,
+            end_and_flags: flags,
+        }
     }
 
     #[inline]
@@ -94,7 +98,10 @@ impl Laser {
     /// see up to `range_cells` cells away.
     pub fn new(num_beams: usize, range_cells: f64) -> Result<Self, CoreError> {
         if num_beams == 0 || num_beams > MAX_BEAMS {
-            return Err(CoreError::invalid("num_beams", format!("must be in [1, {MAX_BEAMS}], got {num_beams}")));
+            return Err(CoreError::invalid(
+                "num_beams",
+                format!("must be in [1, {MAX_BEAMS}], got {num_beams}"),
+            ));
         }
         if !(0.0..=MAX_RANGE_CELLS).contains(&range_cells) {
             return Err(CoreError::invalid(
@@ -115,9 +122,15 @@ impl Laser {
         for k in 0..num_beams {
             let bearing = std::f64::consts::TAU * k as f64 / num_beams as f64;
             let mut node = 0u32;
-            for visit in Traversal::unchecked((0.0, 0.0), (bearing.sin(), bearing.cos()), range_cells).skip(1) {
+            for visit in
+                Traversal::unchecked((0.0, 0.0), (bearing.sin(), bearing.cos()), range_cells)
+                    .skip(1)
+            {
                 let offset = (visit.row as i16, visit.col as i16);
-                let existing = children[node as usize].iter().copied().find(|&c| offsets[c as usize] == offset);
+                let existing = children[node as usize]
+                    .iter()
+                    .copied()
+                    .find(|&c| offsets[c as usize] == offset);
                 node = match existing {
                     Some(child) => child,
                     None => {
@@ -147,8 +160,17 @@ impl Laser {
             stack.push((id as u32, true));
             stack.extend(children[id].iter().rev().map(|&c| (c, false)));
         }
-        let reach = nodes.iter().map(|n| n.d_row.unsigned_abs().max(n.d_col.unsigned_abs()) as usize).max().unwrap_or(0);
-        Ok(Laser { num_beams, range_cells, nodes, reach })
+        let reach = nodes
+            .iter()
+            .map(|n| n.d_row.unsigned_abs().max(n.d_col.unsigned_abs()) as usize)
+            .max()
+            .unwrap_or(0);
+        Ok(Laser {
+            num_beams,
+            range_cells,
+            nodes,
+            reach,
+        })
     }
 
     /// Number of beams.
@@ -170,12 +192,17 @@ impl Laser {
     /// as far as the range reaches in an empty, unbounded grid.
     pub fn beam_offsets(&self, k: usize) -> Result<Vec<(isize, isize)>, CoreError> {
         if k >= self.num_beams {
-            return Err(CoreError::out_of_bounds("k", format!("beam {k} of {} does not exist", self.num_beams)));
+            return Err(CoreError::out_of_bounds(
+                "k",
+                format!("beam {k} of {} does not exist", self.num_beams),
+            ));
         }
         let bearing = std::f64::consts::TAU * k as f64 / self.num_beams as f64;
-        Ok(Traversal::unchecked((0.0, 0.0), (bearing.sin(), bearing.cos()), self.range_cells)
-            .map(|v| (v.row, v.col))
-            .collect())
+        Ok(
+            Traversal::unchecked((0.0, 0.0), (bearing.sin(), bearing.cos()), self.range_cells)
+                .map(|v| (v.row, v.col))
+                .collect(),
+        )
     }
 
     /// Merge what a robot in `cell` observes in the true map `occupancy` into `known`.
@@ -185,7 +212,10 @@ impl Laser {
     fn merge_one(&self, occupancy: &[i8], known: &mut [i8], shape: Shape, cell: (usize, usize)) {
         // Far enough from the edges, no beam can leave the grid: skip the bounds checks.
         let reach = self.reach;
-        let inside = cell.0 >= reach && cell.1 >= reach && cell.0 + reach < shape.rows && cell.1 + reach < shape.cols;
+        let inside = cell.0 >= reach
+            && cell.1 >= reach
+            && cell.0 + reach < shape.rows
+            && cell.1 + reach < shape.cols;
         if inside {
             self.walk::<false>(occupancy, known, shape, cell);
         } else {
@@ -195,7 +225,13 @@ impl Laser {
 
     /// The tree walk of [`Laser::merge_one`], with or without grid bounds checks.
     #[inline]
-    fn walk<const CHECK_BOUNDS: bool>(&self, occupancy: &[i8], known: &mut [i8], shape: Shape, cell: (usize, usize)) {
+    fn walk<const CHECK_BOUNDS: bool>(
+        &self,
+        occupancy: &[i8],
+        known: &mut [i8],
+        shape: Shape,
+        cell: (usize, usize),
+    ) {
         let (rows, cols) = (shape.rows as isize, shape.cols as isize);
         let (row, col) = (cell.0 as isize, cell.1 as isize);
         let centre = row * cols + col;
@@ -252,7 +288,10 @@ impl Laser {
             if row >= shape.rows || col >= shape.cols {
                 return Err(CoreError::out_of_bounds(
                     "cells",
-                    format!("cell ({row}, {col}) is outside the {} x {} grid", shape.rows, shape.cols),
+                    format!(
+                        "cell ({row}, {col}) is outside the {} x {} grid",
+                        shape.rows, shape.cols
+                    ),
                 ));
             }
         }
@@ -281,15 +320,32 @@ fn check_grid(name: &'static str, grid: &[i8], shape: Shape, lowest: i8) -> Resu
     if grid.len() != shape.len() {
         return Err(CoreError::invalid(
             name,
-            format!("has {} cells but the grid is {} x {} = {}", grid.len(), shape.rows, shape.cols, shape.len()),
+            format!(
+                "has {} cells but the grid is {} x {} = {}",
+                grid.len(),
+                shape.rows,
+                shape.cols,
+                shape.len()
+            ),
         ));
     }
     // Shift the allowed values to 0..=1 or 0..=2 and take the unsigned maximum: one
     // pass that vectorises.
-    let top = grid.iter().map(|&v| v.wrapping_sub(lowest) as u8).max().unwrap_or(0);
+    let top = grid
+        .iter()
+        .map(|&v| v.wrapping_sub(lowest) as u8)
+        .max()
+        .unwrap_or(0);
     if top > (1 - lowest) as u8 {
-        let allowed = if lowest < 0 { "-1 (unknown), 0 (free) and 1 (occupied)" } else { "0 (free) and 1 (occupied)" };
-        return Err(CoreError::invalid(name, format!("must hold only {allowed}")));
+        let allowed = if lowest < 0 {
+            "-1 (unknown), 0 (free) and 1 (occupied)"
+        } else {
+            "0 (free) and 1 (occupied)"
+        };
+        return Err(CoreError::invalid(
+            name,
+            format!("must hold only {allowed}"),
+        ));
     }
     Ok(())
 }
@@ -301,12 +357,16 @@ mod tests {
     /// Per-beam reference: walk each beam's offsets with the rules, no tree.
     fn per_beam(laser: &Laser, occupancy: &[i8], shape: Shape, cell: (usize, usize)) -> Vec<i8> {
         let mut out = vec![-1i8; shape.len()];
-        let inside = |r: isize, c: isize| r >= 0 && c >= 0 && r < shape.rows as isize && c < shape.cols as isize;
+        let inside = |r: isize, c: isize| {
+            r >= 0 && c >= 0 && r < shape.rows as isize && c < shape.cols as isize
+        };
         let index = |r: isize, c: isize| r as usize * shape.cols + c as usize;
         for k in 0..laser.num_beams() {
             let bearing = std::f64::consts::TAU * k as f64 / laser.num_beams() as f64;
             let start = (cell.0 as f64, cell.1 as f64);
-            for v in Traversal::ray(start, (bearing.sin(), bearing.cos()), laser.range_cells()).unwrap() {
+            for v in
+                Traversal::ray(start, (bearing.sin(), bearing.cos()), laser.range_cells()).unwrap()
+            {
                 if !inside(v.row, v.col) {
                     break;
                 }
@@ -349,8 +409,14 @@ mod tests {
                 let shape = Shape::new(31, 27);
                 let occ = random_grid(shape, seed, 150);
                 let cell = ((seed as usize * 7) % 31, (seed as usize * 11) % 27);
-                let tree = laser.scan(&occ, &vec![-1; shape.len()], shape, &[cell]).unwrap();
-                assert_eq!(tree, per_beam(&laser, &occ, shape, cell), "beams {beams} range {range} seed {seed}");
+                let tree = laser
+                    .scan(&occ, &vec![-1; shape.len()], shape, &[cell])
+                    .unwrap();
+                assert_eq!(
+                    tree,
+                    per_beam(&laser, &occ, shape, cell),
+                    "beams {beams} range {range} seed {seed}"
+                );
             }
         }
     }
@@ -359,7 +425,14 @@ mod tests {
     fn open_grid_reveals_a_disc() {
         let shape = Shape::new(61, 61);
         let laser = Laser::new(1024, 20.0).unwrap();
-        let seen = laser.scan(&vec![0; shape.len()], &vec![-1; shape.len()], shape, &[(30, 30)]).unwrap();
+        let seen = laser
+            .scan(
+                &vec![0; shape.len()],
+                &vec![-1; shape.len()],
+                shape,
+                &[(30, 30)],
+            )
+            .unwrap();
         for r in 0..61 {
             for c in 0..61 {
                 let (dr, dc) = (r as f64 - 30.0, c as f64 - 30.0);
@@ -402,9 +475,24 @@ mod tests {
             laser.scan(&[0; 4], &[-1; 4], shape, &[(2, 0)]),
             Err(CoreError::OutOfBounds { name: "cells", .. })
         ));
-        assert!(matches!(laser.scan(&[0; 3], &[-1; 4], shape, &[]), Err(CoreError::InvalidArgument { name: "occupancy", .. })));
-        assert!(matches!(laser.scan(&[0, 0, 0, -1], &[-1; 4], shape, &[]), Err(CoreError::InvalidArgument { name: "occupancy", .. })));
-        assert!(matches!(laser.scan(&[0; 4], &[-1, 2, 0, 0], shape, &[]), Err(CoreError::InvalidArgument { name: "known", .. })));
+        assert!(matches!(
+            laser.scan(&[0; 3], &[-1; 4], shape, &[]),
+            Err(CoreError::InvalidArgument {
+                name: "occupancy",
+                ..
+            })
+        ));
+        assert!(matches!(
+            laser.scan(&[0, 0, 0, -1], &[-1; 4], shape, &[]),
+            Err(CoreError::InvalidArgument {
+                name: "occupancy",
+                ..
+            })
+        ));
+        assert!(matches!(
+            laser.scan(&[0; 4], &[-1, 2, 0, 0], shape, &[]),
+            Err(CoreError::InvalidArgument { name: "known", .. })
+        ));
         assert!(laser.beam_offsets(8).is_err());
         assert_eq!(laser.beam_offsets(0).unwrap(), vec![(0, 0), (0, 1), (0, 2)]);
     }

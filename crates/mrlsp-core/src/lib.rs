@@ -13,8 +13,8 @@ pub mod frontier;
 pub mod grid;
 pub mod laser;
 pub mod lsp;
-pub mod mrlsp;
 pub mod motion;
+pub mod mrlsp;
 pub mod raycast;
 
 pub use error::CoreError;

@@ -95,22 +95,36 @@ fn check_len(name: &'static str, values: &[f64], m: usize) -> Result<(), CoreErr
     if values.len() != m {
         return Err(CoreError::invalid(
             name,
-            format!("has {} entries but prob_feasible has {m}; give one per subgoal", values.len()),
+            format!(
+                "has {} entries but prob_feasible has {m}; give one per subgoal",
+                values.len()
+            ),
         ));
     }
     Ok(())
 }
 
 fn check_finite_costs(name: &'static str, values: &[f64]) -> Result<(), CoreError> {
-    if let Some((s, v)) = values.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
-        return Err(CoreError::invalid(name, format!("entry {s} is {v}; costs must be finite and >= 0 [cells]")));
+    if let Some((s, v)) = values
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(CoreError::invalid(
+            name,
+            format!("entry {s} is {v}; costs must be finite and >= 0 [cells]"),
+        ));
     }
     Ok(())
 }
 
 /// Distances may be `inf` (unreachable) but neither NaN nor negative.
 fn check_distances(name: &'static str, values: &[f64], width: usize) -> Result<(), CoreError> {
-    if let Some((k, v)) = values.iter().enumerate().find(|(_, v)| v.is_nan() || **v < 0.0) {
+    if let Some((k, v)) = values
+        .iter()
+        .enumerate()
+        .find(|(_, v)| v.is_nan() || **v < 0.0)
+    {
         // `width` is not 0 here: a 0-wide matrix has no entries.
         let (row, col) = (k / width.max(1), k % width.max(1));
         return Err(CoreError::invalid(
@@ -121,7 +135,11 @@ fn check_distances(name: &'static str, values: &[f64], width: usize) -> Result<(
     Ok(())
 }
 
-fn check_robot_to_frontier(robot_to_frontier: &[f64], num_robots: usize, m: usize) -> Result<(), CoreError> {
+fn check_robot_to_frontier(
+    robot_to_frontier: &[f64],
+    num_robots: usize,
+    m: usize,
+) -> Result<(), CoreError> {
     if Some(robot_to_frontier.len()) != num_robots.checked_mul(m) {
         return Err(CoreError::invalid(
             "robot_to_frontier",
@@ -147,7 +165,11 @@ fn check_first_distance(first_distance: f64) -> Result<(), CoreError> {
 impl Lsp {
     /// Check the subgoals, the row-major `m x m` `frontier_to_frontier` distances (its
     /// diagonal is never read) and `prob_cutoff` in `[0, 1]`.
-    pub fn new(props: SubgoalProps<'_>, frontier_to_frontier: &[f64], prob_cutoff: f64) -> Result<Self, CoreError> {
+    pub fn new(
+        props: SubgoalProps<'_>,
+        frontier_to_frontier: &[f64],
+        prob_cutoff: f64,
+    ) -> Result<Self, CoreError> {
         let m = props.prob_feasible.len();
         if m > MAX_SUBGOALS {
             return Err(CoreError::invalid(
@@ -158,8 +180,16 @@ impl Lsp {
         check_len("success_cost", props.success_cost, m)?;
         check_len("exploration_cost", props.exploration_cost, m)?;
         check_len("frontier_to_goal", props.frontier_to_goal, m)?;
-        if let Some((s, p)) = props.prob_feasible.iter().enumerate().find(|(_, p)| !(0.0..=1.0).contains(*p)) {
-            return Err(CoreError::invalid("prob_feasible", format!("entry {s} is {p}; probabilities must be in [0, 1]")));
+        if let Some((s, p)) = props
+            .prob_feasible
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(0.0..=1.0).contains(*p))
+        {
+            return Err(CoreError::invalid(
+                "prob_feasible",
+                format!("entry {s} is {p}; probabilities must be in [0, 1]"),
+            ));
         }
         check_finite_costs("success_cost", props.success_cost)?;
         check_finite_costs("exploration_cost", props.exploration_cost)?;
@@ -167,12 +197,18 @@ impl Lsp {
         if frontier_to_frontier.len() != m * m {
             return Err(CoreError::invalid(
                 "frontier_to_frontier",
-                format!("has {} entries but must be {m} x {m} (one row and column per subgoal)", frontier_to_frontier.len()),
+                format!(
+                    "has {} entries but must be {m} x {m} (one row and column per subgoal)",
+                    frontier_to_frontier.len()
+                ),
             ));
         }
         check_distances("frontier_to_frontier", frontier_to_frontier, m)?;
         if !(0.0..=1.0).contains(&prob_cutoff) {
-            return Err(CoreError::invalid("prob_cutoff", format!("is {prob_cutoff}; it must be in [0, 1]")));
+            return Err(CoreError::invalid(
+                "prob_cutoff",
+                format!("is {prob_cutoff}; it must be in [0, 1]"),
+            ));
         }
         let term = (0..m)
             .map(|s| {
@@ -206,10 +242,16 @@ impl Lsp {
         let mut seen = vec![false; m];
         for &s in order {
             if s >= m {
-                return Err(CoreError::out_of_bounds("order", format!("subgoal {s} is not in [0, {m})")));
+                return Err(CoreError::out_of_bounds(
+                    "order",
+                    format!("subgoal {s} is not in [0, {m})"),
+                ));
             }
             if std::mem::replace(&mut seen[s], true) {
-                return Err(CoreError::invalid("order", format!("visits subgoal {s} twice; subgoals must be distinct")));
+                return Err(CoreError::invalid(
+                    "order",
+                    format!("visits subgoal {s} twice; subgoals must be distinct"),
+                ));
             }
         }
         let Some(&first) = order.first() else {
@@ -238,7 +280,10 @@ impl Lsp {
     pub fn search(&self) -> Tails {
         let m = self.num_subgoals();
         if m == 0 {
-            return Tails { tail: Vec::new(), orderings: Vec::new() };
+            return Tails {
+                tail: Vec::new(),
+                orderings: Vec::new(),
+            };
         }
         let sets = 1usize << m;
         // Remaining probability after visiting a set, built up in index order.
@@ -275,7 +320,9 @@ impl Lsp {
                 }
             }
         }
-        let tail = (0..m).map(|s| self.term[s] + to_go[(1 << s) * m + s]).collect();
+        let tail = (0..m)
+            .map(|s| self.term[s] + to_go[(1 << s) * m + s])
+            .collect();
         let orderings = (0..m)
             .map(|s| {
                 let mut order = vec![s];
@@ -306,10 +353,18 @@ fn bits(mut set: usize) -> impl Iterator<Item = usize> {
 impl Tails {
     /// Costs `d_i(s) + W(s)` of `num_robots` robots from their row-major `n x m` first-leg
     /// distances `robot_to_frontier` (`inf` where unreachable), and each robot's best ordering.
-    pub fn costs(&self, robot_to_frontier: &[f64], num_robots: usize) -> Result<LspCosts, CoreError> {
+    pub fn costs(
+        &self,
+        robot_to_frontier: &[f64],
+        num_robots: usize,
+    ) -> Result<LspCosts, CoreError> {
         let m = self.tail.len();
         check_robot_to_frontier(robot_to_frontier, num_robots, m)?;
-        let cost: Vec<f64> = robot_to_frontier.iter().enumerate().map(|(k, d)| d + self.tail[k % m.max(1)]).collect();
+        let cost: Vec<f64> = robot_to_frontier
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d + self.tail[k % m.max(1)])
+            .collect();
         let orderings = (0..num_robots)
             .map(|i| {
                 let row = &cost[i * m..(i + 1) * m];
@@ -322,7 +377,11 @@ impl Tails {
                 best.map_or_else(Vec::new, |s| self.orderings[s].clone())
             })
             .collect();
-        Ok(LspCosts { cost, tail: self.tail.clone(), orderings })
+        Ok(LspCosts {
+            cost,
+            tail: self.tail.clone(),
+            orderings,
+        })
     }
 }
 
@@ -367,7 +426,12 @@ mod tests {
 
     impl Instance {
         fn props(&self) -> SubgoalProps<'_> {
-            SubgoalProps { prob_feasible: &self.p, success_cost: &self.rs, exploration_cost: &self.re, frontier_to_goal: &self.dg }
+            SubgoalProps {
+                prob_feasible: &self.p,
+                success_cost: &self.rs,
+                exploration_cost: &self.re,
+                frontier_to_goal: &self.dg,
+            }
         }
 
         fn lsp(&self, cutoff: f64) -> Lsp {
@@ -391,7 +455,10 @@ mod tests {
 
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
     }
@@ -409,12 +476,22 @@ mod tests {
         let mut between = vec![0.0; m * m];
         for a in 0..m {
             for b in a + 1..m {
-                let d = if rng.next() < 0.15 { f64::INFINITY } else { 50.0 * rng.next() };
+                let d = if rng.next() < 0.15 {
+                    f64::INFINITY
+                } else {
+                    50.0 * rng.next()
+                };
                 between[a * m + b] = d;
                 between[b * m + a] = d;
             }
         }
-        Instance { p, rs, re, dg, between }
+        Instance {
+            p,
+            rs,
+            re,
+            dg,
+            between,
+        }
     }
 
     /// Least cost over every maximal ordering that begins with `prefix`, by enumeration.
@@ -453,7 +530,11 @@ mod tests {
         // 15 + 0.5*10 + 0.5*10 + 0.5*(20 + 0.5*40 + 0.5*6) = 46.5.
         assert!(close(lsp.ordering_cost(&[1, 0], 15.0).unwrap(), 46.5));
         let tails = lsp.search();
-        assert!(close(tails.tail[0], 38.0) && close(tails.tail[1], 31.5), "{:?}", tails.tail);
+        assert!(
+            close(tails.tail[0], 38.0) && close(tails.tail[1], 31.5),
+            "{:?}",
+            tails.tail
+        );
         assert_eq!(tails.orderings, vec![vec![0, 1], vec![1, 0]]);
         let costs = tails.costs(&[10.0, 15.0, 1.0, 30.0], 2).unwrap();
         assert!(close(costs.cost[0], 48.0) && close(costs.cost[1], 46.5));
@@ -471,7 +552,11 @@ mod tests {
                 let tails = lsp.search();
                 for s in 0..m {
                     let expected = brute_force(&lsp, &mut vec![s], lsp.fail[s]);
-                    assert!(close(tails.tail[s], expected), "m={m} s={s}: {} vs {expected}", tails.tail[s]);
+                    assert!(
+                        close(tails.tail[s], expected),
+                        "m={m} s={s}: {} vs {expected}",
+                        tails.tail[s]
+                    );
                     let order = &tails.orderings[s];
                     assert_eq!(order[0], s);
                     assert!(close(lsp.ordering_cost(order, 0.0).unwrap(), tails.tail[s]));
@@ -512,19 +597,44 @@ mod tests {
         instance.between = vec![0.0, f64::INFINITY, f64::INFINITY, 0.0];
         let lsp = instance.lsp(DEFAULT_PROB_CUTOFF);
         assert_eq!(lsp.ordering_cost(&[0, 1], 1.0).unwrap(), f64::INFINITY);
-        assert_eq!(lsp.ordering_cost(&[0], f64::INFINITY).unwrap(), f64::INFINITY);
+        assert_eq!(
+            lsp.ordering_cost(&[0], f64::INFINITY).unwrap(),
+            f64::INFINITY
+        );
         let tails = lsp.search();
-        assert_eq!((tails.tail.clone(), tails.orderings.clone()), (vec![23.0, 10.0], vec![vec![0], vec![1]]));
+        assert_eq!(
+            (tails.tail.clone(), tails.orderings.clone()),
+            (vec![23.0, 10.0], vec![vec![0], vec![1]])
+        );
         let costs = tails.costs(&[f64::INFINITY, f64::INFINITY], 1).unwrap();
         assert_eq!(costs.orderings, vec![Vec::<usize>::new()]);
     }
 
     #[test]
     fn empty_problems() {
-        let instance = Instance { p: vec![], rs: vec![], re: vec![], dg: vec![], between: vec![] };
+        let instance = Instance {
+            p: vec![],
+            rs: vec![],
+            re: vec![],
+            dg: vec![],
+            between: vec![],
+        };
         let costs = lsp_costs(instance.props(), &[], &[], 3, DEFAULT_PROB_CUTOFF).unwrap();
-        assert_eq!(costs, LspCosts { cost: vec![], tail: vec![], orderings: vec![vec![]; 3] });
-        assert_eq!(instance.lsp(DEFAULT_PROB_CUTOFF).ordering_cost(&[], 3.0).unwrap(), 0.0);
+        assert_eq!(
+            costs,
+            LspCosts {
+                cost: vec![],
+                tail: vec![],
+                orderings: vec![vec![]; 3]
+            }
+        );
+        assert_eq!(
+            instance
+                .lsp(DEFAULT_PROB_CUTOFF)
+                .ordering_cost(&[], 3.0)
+                .unwrap(),
+            0.0
+        );
     }
 
     fn error_name(err: CoreError) -> &'static str {
@@ -571,10 +681,22 @@ mod tests {
         check(&big, 1e-12, "prob_feasible");
 
         let lsp = base.lsp(1e-12);
-        assert_eq!(error_name(lsp.ordering_cost(&[0, 2], 1.0).unwrap_err()), "order");
-        assert_eq!(error_name(lsp.ordering_cost(&[0, 0], 1.0).unwrap_err()), "order");
-        assert_eq!(error_name(lsp.ordering_cost(&[0], -1.0).unwrap_err()), "first_distance");
-        assert_eq!(error_name(lsp.ordering_cost(&[0], f64::NAN).unwrap_err()), "first_distance");
+        assert_eq!(
+            error_name(lsp.ordering_cost(&[0, 2], 1.0).unwrap_err()),
+            "order"
+        );
+        assert_eq!(
+            error_name(lsp.ordering_cost(&[0, 0], 1.0).unwrap_err()),
+            "order"
+        );
+        assert_eq!(
+            error_name(lsp.ordering_cost(&[0], -1.0).unwrap_err()),
+            "first_distance"
+        );
+        assert_eq!(
+            error_name(lsp.ordering_cost(&[0], f64::NAN).unwrap_err()),
+            "first_distance"
+        );
         let err = lsp_costs(base.props(), &base.between, &[1.0, 2.0, 3.0], 2, 1e-12).unwrap_err();
         assert_eq!(error_name(err), "robot_to_frontier");
         let err = lsp_costs(base.props(), &base.between, &[1.0, f64::NAN], 1, 1e-12).unwrap_err();
@@ -603,9 +725,21 @@ mod tests {
             let start = std::time::Instant::now();
             let runs = 20;
             for _ in 0..runs {
-                std::hint::black_box(lsp_costs(instance.props(), &instance.between, &robots, 3, DEFAULT_PROB_CUTOFF).unwrap());
+                std::hint::black_box(
+                    lsp_costs(
+                        instance.props(),
+                        &instance.between,
+                        &robots,
+                        3,
+                        DEFAULT_PROB_CUTOFF,
+                    )
+                    .unwrap(),
+                );
             }
-            println!("lsp_costs m={m}, 3 robots: {:.3} ms per call", start.elapsed().as_secs_f64() * 1e3 / runs as f64);
+            println!(
+                "lsp_costs m={m}, 3 robots: {:.3} ms per call",
+                start.elapsed().as_secs_f64() * 1e3 / runs as f64
+            );
         }
     }
 }

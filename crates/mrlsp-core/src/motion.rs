@@ -36,10 +36,16 @@ impl Moves {
     /// The move set of `num_headings` headings and steps of `step_cells` cells.
     pub fn new(step_cells: f64, num_headings: usize) -> Result<Self, CoreError> {
         if !(step_cells.is_finite() && step_cells > 0.0) {
-            return Err(CoreError::invalid("step_cells", format!("must be a positive finite number, got {step_cells}")));
+            return Err(CoreError::invalid(
+                "step_cells",
+                format!("must be a positive finite number, got {step_cells}"),
+            ));
         }
         if num_headings == 0 || num_headings > MAX_HEADINGS {
-            return Err(CoreError::invalid("num_headings", format!("must be in [1, {MAX_HEADINGS}], got {num_headings}")));
+            return Err(CoreError::invalid(
+                "num_headings",
+                format!("must be in [1, {MAX_HEADINGS}], got {num_headings}"),
+            ));
         }
         let directions = (0..num_headings)
             .map(|a| {
@@ -47,7 +53,10 @@ impl Moves {
                 (heading.sin(), heading.cos())
             })
             .collect();
-        Ok(Moves { step_cells, directions })
+        Ok(Moves {
+            step_cells,
+            directions,
+        })
     }
 
     /// Number of headings; the stay action is `num_headings()`.
@@ -63,7 +72,10 @@ impl Moves {
     /// Where action `action` leads from `position` if it is not blocked.
     fn target(&self, position: (f64, f64), action: usize) -> (f64, f64) {
         let (dr, dc) = self.directions[action];
-        (position.0 + self.step_cells * dr, position.1 + self.step_cells * dc)
+        (
+            position.0 + self.step_cells * dr,
+            position.1 + self.step_cells * dc,
+        )
     }
 
     /// Whether `action` from the checked `position` keeps to free cells of `grid`.
@@ -73,28 +85,45 @@ impl Moves {
         }
         // The same segment as `segment_clear(position, target)`, so masks and moves agree.
         let end = self.target(position, action);
-        Traversal::segment(position, end).is_ok_and(|segment| segment_free(grid, shape.rows, shape.cols, segment))
+        Traversal::segment(position, end)
+            .is_ok_and(|segment| segment_free(grid, shape.rows, shape.cols, segment))
     }
 
     /// Apply one action per robot on `grid` (value 0 free, anything else blocks).
     ///
     /// `actions` has one entry per position, each in `[0, num_headings()]`.
-    pub fn step(&self, grid: &[i8], shape: Shape, positions: &[(f64, f64)], actions: &[i64]) -> Result<StepOutcome, CoreError> {
+    pub fn step(
+        &self,
+        grid: &[i8],
+        shape: Shape,
+        positions: &[(f64, f64)],
+        actions: &[i64],
+    ) -> Result<StepOutcome, CoreError> {
         check_grid(grid, shape)?;
         check_positions(positions, shape)?;
         if actions.len() != positions.len() {
             return Err(CoreError::invalid(
                 "actions",
-                format!("has {} entries but there are {} positions", actions.len(), positions.len()),
+                format!(
+                    "has {} entries but there are {} positions",
+                    actions.len(),
+                    positions.len()
+                ),
             ));
         }
         let stay = self.num_headings();
         let mut moved = Vec::with_capacity(positions.len());
         let mut travelled = Vec::with_capacity(positions.len());
         for (&position, &action) in positions.iter().zip(actions) {
-            let action = usize::try_from(action).ok().filter(|&a| a <= stay).ok_or_else(|| {
-                CoreError::invalid("actions", format!("must be in [0, {stay}] ({stay} = stay), got {action}"))
-            })?;
+            let action = usize::try_from(action)
+                .ok()
+                .filter(|&a| a <= stay)
+                .ok_or_else(|| {
+                    CoreError::invalid(
+                        "actions",
+                        format!("must be in [0, {stay}] ({stay} = stay), got {action}"),
+                    )
+                })?;
             if action != stay && self.allowed(grid, shape, position, action) {
                 moved.push(self.target(position, action));
                 travelled.push(self.step_cells);
@@ -103,17 +132,27 @@ impl Moves {
                 travelled.push(0.0);
             }
         }
-        Ok(StepOutcome { positions: moved, travelled_cells: travelled })
+        Ok(StepOutcome {
+            positions: moved,
+            travelled_cells: travelled,
+        })
     }
 
     /// Row-major `[positions.len(), num_actions()]` masks: 1 where the action keeps to
     /// free cells of `grid` (typically the known map), and always 1 for "stay".
-    pub fn masks(&self, grid: &[i8], shape: Shape, positions: &[(f64, f64)]) -> Result<Vec<i8>, CoreError> {
+    pub fn masks(
+        &self,
+        grid: &[i8],
+        shape: Shape,
+        positions: &[(f64, f64)],
+    ) -> Result<Vec<i8>, CoreError> {
         check_grid(grid, shape)?;
         check_positions(positions, shape)?;
         let mut out = Vec::with_capacity(positions.len() * self.num_actions());
         for &position in positions {
-            out.extend((0..self.num_actions()).map(|a| i8::from(self.allowed(grid, shape, position, a))));
+            out.extend(
+                (0..self.num_actions()).map(|a| i8::from(self.allowed(grid, shape, position, a))),
+            );
         }
         Ok(out)
     }
@@ -121,16 +160,32 @@ impl Moves {
 
 /// Whether every cell of the segment from `start` to `end` is inside `grid` and free,
 /// with the motion corner rule.
-pub fn segment_clear(grid: &[i8], shape: Shape, start: (f64, f64), end: (f64, f64)) -> Result<bool, CoreError> {
+pub fn segment_clear(
+    grid: &[i8],
+    shape: Shape,
+    start: (f64, f64),
+    end: (f64, f64),
+) -> Result<bool, CoreError> {
     check_grid(grid, shape)?;
-    Ok(segment_free(grid, shape.rows, shape.cols, Traversal::segment(start, end)?))
+    Ok(segment_free(
+        grid,
+        shape.rows,
+        shape.cols,
+        Traversal::segment(start, end)?,
+    ))
 }
 
 fn check_grid(grid: &[i8], shape: Shape) -> Result<(), CoreError> {
     if grid.len() != shape.len() {
         return Err(CoreError::invalid(
             "grid",
-            format!("has {} cells but the grid is {} x {} = {}", grid.len(), shape.rows, shape.cols, shape.len()),
+            format!(
+                "has {} cells but the grid is {} x {} = {}",
+                grid.len(),
+                shape.rows,
+                shape.cols,
+                shape.len()
+            ),
         ));
     }
     Ok(())
@@ -140,13 +195,19 @@ fn check_grid(grid: &[i8], shape: Shape) -> Result<(), CoreError> {
 pub(crate) fn check_positions(positions: &[(f64, f64)], shape: Shape) -> Result<(), CoreError> {
     for &(row, col) in positions {
         if !(row.is_finite() && col.is_finite()) {
-            return Err(CoreError::invalid("positions", format!("must be finite, got ({row}, {col})")));
+            return Err(CoreError::invalid(
+                "positions",
+                format!("must be finite, got ({row}, {col})"),
+            ));
         }
         let (r, c) = cell_of(row, col);
         if r < 0 || c < 0 || r as usize >= shape.rows || c as usize >= shape.cols {
             return Err(CoreError::out_of_bounds(
                 "positions",
-                format!("({row}, {col}) lies outside the {} x {} grid", shape.rows, shape.cols),
+                format!(
+                    "({row}, {col}) lies outside the {} x {} grid",
+                    shape.rows, shape.cols
+                ),
             ));
         }
     }
@@ -167,13 +228,19 @@ mod tests {
         let moves = Moves::new(1.8, 16).unwrap();
         let start = (5.0, 5.0);
         for a in 0..16 {
-            let StepOutcome { positions: out, travelled_cells: travelled } = moves.step(&open(shape), shape, &[start], &[a]).unwrap();
+            let StepOutcome {
+                positions: out,
+                travelled_cells: travelled,
+            } = moves.step(&open(shape), shape, &[start], &[a]).unwrap();
             let heading = std::f64::consts::TAU * a as f64 / 16.0;
             assert!((out[0].0 - (5.0 + 1.8 * heading.sin())).abs() < 1e-12);
             assert!((out[0].1 - (5.0 + 1.8 * heading.cos())).abs() < 1e-12);
             assert_eq!(travelled[0], 1.8);
         }
-        let StepOutcome { positions: out, travelled_cells: travelled } = moves.step(&open(shape), shape, &[start], &[16]).unwrap();
+        let StepOutcome {
+            positions: out,
+            travelled_cells: travelled,
+        } = moves.step(&open(shape), shape, &[start], &[16]).unwrap();
         assert_eq!((out[0], travelled[0]), (start, 0.0));
     }
 
@@ -184,13 +251,20 @@ mod tests {
         grid[shape.index(2, 4)] = 1;
         let moves = Moves::new(1.8, 4).unwrap();
         // East from (2, 2) ends in (2, 4): blocked; south is fine; north leaves at row 0.2.
-        let StepOutcome { positions: out, travelled_cells: travelled } = moves.step(&grid, shape, &[(2.0, 2.0); 3], &[0, 1, 3]).unwrap();
+        let StepOutcome {
+            positions: out,
+            travelled_cells: travelled,
+        } = moves
+            .step(&grid, shape, &[(2.0, 2.0); 3], &[0, 1, 3])
+            .unwrap();
         assert_eq!(out[0], (2.0, 2.0));
         assert_eq!(travelled, vec![0.0, 1.8, 1.8]);
         // North from row 1.0 would end at -0.8: outside the grid.
         let out = moves.step(&grid, shape, &[(1.0, 1.0)], &[3]).unwrap();
         assert_eq!(out.positions[0], (1.0, 1.0));
-        let masks = moves.masks(&grid, shape, &[(2.0, 2.0), (1.0, 1.0)]).unwrap();
+        let masks = moves
+            .masks(&grid, shape, &[(2.0, 2.0), (1.0, 1.0)])
+            .unwrap();
         assert_eq!(masks, vec![0, 1, 1, 1, 1, 1, 1, 0, 0, 1]);
     }
 
@@ -201,11 +275,23 @@ mod tests {
         grid[shape.index(1, 2)] = 1;
         // From (1, 1) heading pi/4 by sqrt(2): through the corner between (1, 2) and (2, 1).
         let moves = Moves::new(std::f64::consts::SQRT_2, 8).unwrap();
-        assert_eq!(moves.step(&grid, shape, &[(1.0, 1.0)], &[1]).unwrap().travelled_cells, vec![0.0]);
+        assert_eq!(
+            moves
+                .step(&grid, shape, &[(1.0, 1.0)], &[1])
+                .unwrap()
+                .travelled_cells,
+            vec![0.0]
+        );
         assert!(!segment_clear(&grid, shape, (1.0, 1.0), (2.0, 2.0)).unwrap());
         grid[shape.index(1, 2)] = 0;
         assert!(segment_clear(&grid, shape, (1.0, 1.0), (2.0, 2.0)).unwrap());
-        assert_eq!(moves.step(&grid, shape, &[(1.0, 1.0)], &[1]).unwrap().travelled_cells, vec![std::f64::consts::SQRT_2]);
+        assert_eq!(
+            moves
+                .step(&grid, shape, &[(1.0, 1.0)], &[1])
+                .unwrap()
+                .travelled_cells,
+            vec![std::f64::consts::SQRT_2]
+        );
     }
 
     #[test]
@@ -216,12 +302,45 @@ mod tests {
         assert!(Moves::new(1.0, 0).is_err());
         let moves = Moves::new(1.0, 4).unwrap();
         let grid = open(shape);
-        assert!(matches!(moves.step(&grid, shape, &[(1.0, 1.0)], &[5]), Err(CoreError::InvalidArgument { name: "actions", .. })));
-        assert!(matches!(moves.step(&grid, shape, &[(1.0, 1.0)], &[-1]), Err(CoreError::InvalidArgument { name: "actions", .. })));
-        assert!(matches!(moves.step(&grid, shape, &[(1.0, 1.0)], &[]), Err(CoreError::InvalidArgument { name: "actions", .. })));
-        assert!(matches!(moves.step(&grid, shape, &[(f64::NAN, 1.0)], &[0]), Err(CoreError::InvalidArgument { name: "positions", .. })));
-        assert!(matches!(moves.step(&grid, shape, &[(2.6, 1.0)], &[0]), Err(CoreError::OutOfBounds { name: "positions", .. })));
-        assert!(matches!(moves.masks(&grid[..4], shape, &[]), Err(CoreError::InvalidArgument { name: "grid", .. })));
+        assert!(matches!(
+            moves.step(&grid, shape, &[(1.0, 1.0)], &[5]),
+            Err(CoreError::InvalidArgument {
+                name: "actions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            moves.step(&grid, shape, &[(1.0, 1.0)], &[-1]),
+            Err(CoreError::InvalidArgument {
+                name: "actions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            moves.step(&grid, shape, &[(1.0, 1.0)], &[]),
+            Err(CoreError::InvalidArgument {
+                name: "actions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            moves.step(&grid, shape, &[(f64::NAN, 1.0)], &[0]),
+            Err(CoreError::InvalidArgument {
+                name: "positions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            moves.step(&grid, shape, &[(2.6, 1.0)], &[0]),
+            Err(CoreError::OutOfBounds {
+                name: "positions",
+                ..
+            })
+        ));
+        assert!(matches!(
+            moves.masks(&grid[..4], shape, &[]),
+            Err(CoreError::InvalidArgument { name: "grid", .. })
+        ));
         assert!(segment_clear(&grid, shape, (0.0, 0.0), (f64::NAN, 0.0)).is_err());
     }
 }

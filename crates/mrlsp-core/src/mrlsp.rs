@@ -139,7 +139,10 @@ pub fn triangle_distance(a: f64, b: f64, len: f64, t: f64) -> f64 {
 
 fn check_len(name: &'static str, got: usize, want: usize, what: &str) -> Result<(), CoreError> {
     if got != want {
-        return Err(CoreError::invalid(name, format!("has {got} entries but must be {what}")));
+        return Err(CoreError::invalid(
+            name,
+            format!("has {got} entries but must be {what}"),
+        ));
     }
     Ok(())
 }
@@ -169,11 +172,24 @@ impl Model {
         }
         // The LSP model checks the subgoals and frontier_to_frontier with the same names.
         Lsp::new(props, frontier_to_frontier, 0.0)?;
-        check_len("robot_to_frontier", robot_to_frontier.len(), num_robots * m, &format!("{num_robots} x {m}"))?;
-        if let Some((k, v)) = robot_to_frontier.iter().enumerate().find(|(_, v)| v.is_nan() || **v < 0.0) {
+        check_len(
+            "robot_to_frontier",
+            robot_to_frontier.len(),
+            num_robots * m,
+            &format!("{num_robots} x {m}"),
+        )?;
+        if let Some((k, v)) = robot_to_frontier
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.is_nan() || **v < 0.0)
+        {
             return Err(CoreError::invalid(
                 "robot_to_frontier",
-                format!("entry ({}, {}) is {v}; distances must be >= 0 (inf: unreachable)", k / m.max(1), k % m.max(1)),
+                format!(
+                    "entry ({}, {}) is {v}; distances must be >= 0 (inf: unreachable)",
+                    k / m.max(1),
+                    k % m.max(1)
+                ),
             ));
         }
         let mut model = Model {
@@ -198,7 +214,11 @@ impl Model {
             model.explore[s] = model.success[s].min(props.exploration_cost[s]);
             model.goal_dist[s] = props.frontier_to_goal[s];
             for t in 0..m {
-                model.between[s][t] = if s == t { 0.0 } else { frontier_to_frontier[s * m + t] };
+                model.between[s][t] = if s == t {
+                    0.0
+                } else {
+                    frontier_to_frontier[s * m + t]
+                };
             }
         }
         for i in 0..num_robots {
@@ -270,7 +290,9 @@ impl Model {
         let mut best = f64::INFINITY;
         for i in 0..self.n {
             for f in bits(s.open) {
-                let v = self.eff_dist(s, i, f) + self.goal_dist[f] + (1.0 - self.prob[f]) * self.explore[f]
+                let v = self.eff_dist(s, i, f)
+                    + self.goal_dist[f]
+                    + (1.0 - self.prob[f]) * self.explore[f]
                     - Self::progress(s, i, f);
                 best = best.min(v.max(0.0));
             }
@@ -310,9 +332,20 @@ impl Model {
             return;
         }
         let start = out.len();
-        let (cap, cover) = if k >= active { (1, 0) } else { ((active + k - 1) / k, cand) };
-        let mut enumerator =
-            Enumerator { n: self.n, choices, kept: [false; MAX_ROBOTS], cap, cover, used: [0; MAX_SUBGOALS], out };
+        let (cap, cover) = if k >= active {
+            (1, 0)
+        } else {
+            ((active + k - 1) / k, cand)
+        };
+        let mut enumerator = Enumerator {
+            n: self.n,
+            choices,
+            kept: [false; MAX_ROBOTS],
+            cap,
+            cover,
+            used: [0; MAX_SUBGOALS],
+            out,
+        };
         // Kept robots count first, so that no free robot takes a kept subgoal (any robot).
         for i in 0..self.n {
             if s.sub[i] != NO_SUB && cand & (1 << s.sub[i]) != 0 {
@@ -331,7 +364,8 @@ impl Model {
     /// The outcome of joint action `code` from `s`; on a reveal, `success` and `failure`
     /// receive the children (rules 3-5).
     fn transition(&self, s: &State, code: u32, success: &mut State, failure: &mut State) -> Step {
-        let (mut best_arrival, mut best_reveal, mut revealer) = (f64::INFINITY, f64::INFINITY, usize::MAX);
+        let (mut best_arrival, mut best_reveal, mut revealer) =
+            (f64::INFINITY, f64::INFINITY, usize::MAX);
         for i in 0..self.n {
             let f = action_of(code, i);
             if f == IDLE as usize {
@@ -368,7 +402,10 @@ impl Model {
         success.goal |= 1 << sp;
         success.sub[revealer] = sp as u8;
         success.prog[revealer] = self.explore[sp];
-        Step::Reveal { time: elapsed, prob: self.prob[sp] }
+        Step::Reveal {
+            time: elapsed,
+            prob: self.prob[sp],
+        }
     }
 
     /// Move robot `i` by `t` along its action toward `f` (rule 4).
@@ -398,7 +435,11 @@ impl Model {
             s.dist[i] = self.between[f];
         } else if t > 0.0 {
             for h in 0..self.m {
-                s.dist[i][h] = if h == f { len - t } else { triangle_distance(s.dist[i][h], self.between[f][h], len, t) };
+                s.dist[i][h] = if h == f {
+                    len - t
+                } else {
+                    triangle_distance(s.dist[i][h], self.between[f][h], len, t)
+                };
             }
         }
     }
@@ -435,7 +476,11 @@ impl Model {
             for &code in &codes {
                 let q = self.exact_q(&self.root, code, &mut budget)?;
                 cost = cost.min(q);
-                root.push(RootAction { action: self.decode(code), visits: 0, value: q });
+                root.push(RootAction {
+                    action: self.decode(code),
+                    visits: 0,
+                    value: q,
+                });
             }
         }
         Ok(Exact { cost, root })
@@ -485,10 +530,16 @@ impl Model {
     /// enumeration order).
     pub fn plan(&self, samples: usize, exploration: f64, seed: u64) -> Result<Plan, CoreError> {
         if samples == 0 {
-            return Err(CoreError::invalid("samples", "is 0; give at least 1 sample"));
+            return Err(CoreError::invalid(
+                "samples",
+                "is 0; give at least 1 sample",
+            ));
         }
         if !(exploration.is_finite() && exploration >= 0.0) {
-            return Err(CoreError::invalid("exploration", format!("is {exploration}; it must be finite and >= 0 [cells]")));
+            return Err(CoreError::invalid(
+                "exploration",
+                format!("is {exploration}; it must be finite and >= 0 [cells]"),
+            ));
         }
         let root_codes = self.root_actions()?;
         let mut tree = Tree::new(self, samples, exploration, seed);
@@ -504,8 +555,16 @@ impl Model {
         if root_node.num_edges != NONE {
             for e in root_node.first_edge..root_node.first_edge + root_node.num_edges {
                 let edge = &tree.edges[e as usize];
-                let value = if edge.visits == 0 { f64::INFINITY } else { edge.mean };
-                root.push(RootAction { action: self.decode(tree.codes[e as usize]), visits: edge.visits as u64, value });
+                let value = if edge.visits == 0 {
+                    f64::INFINITY
+                } else {
+                    edge.mean
+                };
+                root.push(RootAction {
+                    action: self.decode(tree.codes[e as usize]),
+                    visits: edge.visits as u64,
+                    value,
+                });
             }
         } else {
             root.extend(root_codes.iter().map(|&c| RootAction {
@@ -515,7 +574,12 @@ impl Model {
             }));
         }
         let action = self.choose(&root).unwrap_or_else(|| vec![IDLE; self.n]);
-        Ok(Plan { action, root, nodes: tree.nodes.len(), tree_bytes: tree.bytes() })
+        Ok(Plan {
+            action,
+            root,
+            nodes: tree.nodes.len(),
+            tree_bytes: tree.bytes(),
+        })
     }
 
     fn choose(&self, root: &[RootAction]) -> Option<Vec<u8>> {
@@ -722,7 +786,11 @@ impl<'a> Tree<'a> {
     fn push_node(&mut self, s: &State) -> u32 {
         let (n, m) = (self.model.n, self.model.m);
         let terminal = s.open == 0;
-        let value = if terminal { self.model.goal_term(s) } else { self.model.heuristic(s) };
+        let value = if terminal {
+            self.model.goal_term(s)
+        } else {
+            self.model.heuristic(s)
+        };
         self.nodes.push(Node {
             visits: 0,
             first_edge: 0,
@@ -775,7 +843,11 @@ impl<'a> Tree<'a> {
             node.terminal = true;
             node.value = 0.0;
         }
-        self.edges.extend(codes.iter().map(|_| Edge { mean: 0.0, visits: 0, outcome: NONE }));
+        self.edges.extend(codes.iter().map(|_| Edge {
+            mean: 0.0,
+            visits: 0,
+            outcome: NONE,
+        }));
         self.codes.extend_from_slice(&codes);
         self.scratch = codes;
     }
@@ -787,14 +859,23 @@ impl<'a> Tree<'a> {
             return (node.first_edge + node.tried - 1) as usize;
         }
         let visits = node.visits as usize;
-        let scale = self.exploration * if visits < self.sqrt_ln.len() { self.sqrt_ln[visits] } else { (visits as f64).ln().sqrt() };
+        let scale = self.exploration
+            * if visits < self.sqrt_ln.len() {
+                self.sqrt_ln[visits]
+            } else {
+                (visits as f64).ln().sqrt()
+            };
         let first = node.first_edge as usize;
         let edges = &self.edges[first..first + node.num_edges as usize];
         let mut best = 0;
         let mut best_score = f64::INFINITY;
         for (k, e) in edges.iter().enumerate() {
             let v = e.visits as usize;
-            let inv = if v < self.inv_sqrt.len() { self.inv_sqrt[v] } else { 1.0 / (v as f64).sqrt() };
+            let inv = if v < self.inv_sqrt.len() {
+                self.inv_sqrt[v]
+            } else {
+                1.0 / (v as f64).sqrt()
+            };
             let score = e.mean - scale * inv;
             if score < best_score {
                 best_score = score;
@@ -807,12 +888,23 @@ impl<'a> Tree<'a> {
     fn make_outcome(&mut self, node: u32, edge: usize) -> u32 {
         let s = self.load(node);
         let (mut success, mut failure) = (s, s);
-        let outcome = match self.model.transition(&s, self.codes[edge], &mut success, &mut failure) {
-            Step::Goal(t) => Outcome { step: t, prob: 0.0, child: NONE },
+        let outcome = match self
+            .model
+            .transition(&s, self.codes[edge], &mut success, &mut failure)
+        {
+            Step::Goal(t) => Outcome {
+                step: t,
+                prob: 0.0,
+                child: NONE,
+            },
             Step::Reveal { time, prob, .. } => {
                 let child = self.push_node(&success);
                 self.push_node(&failure);
-                Outcome { step: time, prob, child }
+                Outcome {
+                    step: time,
+                    prob,
+                    child,
+                }
             }
         };
         self.outcomes.push(outcome);
@@ -883,8 +975,12 @@ mod tests {
 
     impl Instance {
         fn model(&self) -> Model {
-            let props =
-                SubgoalProps { prob_feasible: &self.p, success_cost: &self.rs, exploration_cost: &self.re, frontier_to_goal: &self.dg };
+            let props = SubgoalProps {
+                prob_feasible: &self.p,
+                success_cost: &self.rs,
+                exploration_cost: &self.re,
+                frontier_to_goal: &self.dg,
+            };
             Model::new(props, &self.between, &self.robots, self.n).unwrap()
         }
     }
@@ -894,7 +990,12 @@ mod tests {
     }
 
     fn value_of(exact: &Exact, action: &[u8]) -> f64 {
-        exact.root.iter().find(|r| r.action == action).unwrap().value
+        exact
+            .root
+            .iter()
+            .find(|r| r.action == action)
+            .unwrap()
+            .value
     }
 
     #[test]
@@ -938,7 +1039,10 @@ mod tests {
 
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
     }
@@ -955,7 +1059,15 @@ mod tests {
             }
         }
         let robots = (0..n * m).map(|_| 5.0 + 50.0 * rng.next()).collect();
-        Instance { p, rs, re, dg, between, robots, n }
+        Instance {
+            p,
+            rs,
+            re,
+            dg,
+            between,
+            robots,
+            n,
+        }
     }
 
     #[test]
@@ -971,10 +1083,16 @@ mod tests {
                     exploration_cost: &inst.re,
                     frontier_to_goal: &inst.dg,
                 };
-                let lsp = crate::lsp::lsp_costs(props, &inst.between, &inst.robots, 1, 0.0).unwrap();
+                let lsp =
+                    crate::lsp::lsp_costs(props, &inst.between, &inst.robots, 1, 0.0).unwrap();
                 for r in &exact.root {
                     let s = r.action[0] as usize;
-                    assert!(close(r.value, lsp.cost[s]), "m={m} s={s}: {} vs {}", r.value, lsp.cost[s]);
+                    assert!(
+                        close(r.value, lsp.cost[s]),
+                        "m={m} s={s}: {} vs {}",
+                        r.value,
+                        lsp.cost[s]
+                    );
                 }
             }
         }
@@ -989,9 +1107,16 @@ mod tests {
             let exact = model.exact().unwrap();
             let plan = model.plan(30_000, 100.0, 3).unwrap();
             let chosen = value_of(&exact, &plan.action);
-            assert!(chosen <= exact.cost * 1.02 + 1e-9, "m={m} n={n}: {chosen} vs {}", exact.cost);
+            assert!(
+                chosen <= exact.cost * 1.02 + 1e-9,
+                "m={m} n={n}: {chosen} vs {}",
+                exact.cost
+            );
             let best = plan.root.iter().max_by_key(|r| r.visits).unwrap();
-            assert!((best.value - value_of(&exact, &best.action)).abs() <= 0.03 * exact.cost, "{best:?} {exact:?}");
+            assert!(
+                (best.value - value_of(&exact, &best.action)).abs() <= 0.03 * exact.cost,
+                "{best:?} {exact:?}"
+            );
         }
     }
 
@@ -1050,7 +1175,12 @@ mod tests {
             robots: vec![1.0],
             n: 1,
         };
-        let props = SubgoalProps { prob_feasible: &inst.p, success_cost: &inst.rs, exploration_cost: &inst.re, frontier_to_goal: &inst.dg };
+        let props = SubgoalProps {
+            prob_feasible: &inst.p,
+            success_cost: &inst.rs,
+            exploration_cost: &inst.re,
+            frontier_to_goal: &inst.dg,
+        };
         assert!(Model::new(props, &inst.between, &[1.0, 2.0], 1).is_err());
         assert!(Model::new(props, &inst.between, &[f64::NAN], 1).is_err());
         assert!(Model::new(props, &inst.between, &[], 0).is_err());

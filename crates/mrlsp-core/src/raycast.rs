@@ -69,7 +69,10 @@ impl Visit {
     /// Only meaningful when [`Visit::is_corner`]; otherwise both are the previous cell.
     #[inline]
     pub fn sides(&self) -> [(isize, isize); 2] {
-        [(self.row, self.col - self.d_col as isize), (self.row - self.d_row as isize, self.col)]
+        [
+            (self.row, self.col - self.d_col as isize),
+            (self.row - self.d_row as isize, self.col),
+        ]
     }
 }
 
@@ -97,8 +100,19 @@ impl Axis {
     fn new(origin: f64, cell: isize, direction: f64) -> Self {
         let step = if direction > 0.0 { 1 } else { -1 };
         let boundary = cell as f64 + 0.5 * step as f64;
-        let delta = if direction != 0.0 { 1.0 / direction.abs() } else { f64::INFINITY };
-        let mut axis = Axis { origin, direction, boundary, step, delta, next: f64::INFINITY };
+        let delta = if direction != 0.0 {
+            1.0 / direction.abs()
+        } else {
+            f64::INFINITY
+        };
+        let mut axis = Axis {
+            origin,
+            direction,
+            boundary,
+            step,
+            delta,
+            next: f64::INFINITY,
+        };
         axis.exact();
         axis
     }
@@ -143,10 +157,16 @@ impl Traversal {
         let (dr, dc) = direction;
         let norm = dr.hypot(dc);
         if !norm.is_finite() || norm == 0.0 {
-            return Err(CoreError::invalid("direction", format!("must be finite and non-zero, got ({dr}, {dc})")));
+            return Err(CoreError::invalid(
+                "direction",
+                format!("must be finite and non-zero, got ({dr}, {dc})"),
+            ));
         }
         if max_dist.is_nan() || max_dist < 0.0 {
-            return Err(CoreError::invalid("max_dist", format!("must be non-negative, got {max_dist}")));
+            return Err(CoreError::invalid(
+                "max_dist",
+                format!("must be non-negative, got {max_dist}"),
+            ));
         }
         Ok(Self::unchecked(start, (dr / norm, dc / norm), max_dist))
     }
@@ -160,7 +180,11 @@ impl Traversal {
         if !length.is_finite() {
             return Err(CoreError::invalid("end", "is too far from start"));
         }
-        let direction = if length > 0.0 { (dr / length, dc / length) } else { (0.0, 0.0) };
+        let direction = if length > 0.0 {
+            (dr / length, dc / length)
+        } else {
+            (0.0, 0.0)
+        };
         Ok(Self::unchecked(start, direction, length))
     }
 
@@ -184,7 +208,10 @@ fn check_point(name: &'static str, (row, col): (f64, f64)) -> Result<(), CoreErr
     // Far beyond any grid, and small enough that cell indices fit `isize` exactly.
     const LIMIT: f64 = 1e15;
     if !(row.abs() < LIMIT && col.abs() < LIMIT) {
-        return Err(CoreError::invalid(name, format!("must be a finite (row, col) position, got ({row}, {col})")));
+        return Err(CoreError::invalid(
+            name,
+            format!("must be a finite (row, col) position, got ({row}, {col})"),
+        ));
     }
     Ok(())
 }
@@ -253,12 +280,22 @@ impl Iterator for Traversal {
         }
         if !self.started {
             self.started = true;
-            return Some(Visit { row: self.row, col: self.col, entry: 0.0, d_row: 0, d_col: 0 });
+            return Some(Visit {
+                row: self.row,
+                col: self.col,
+                entry: 0.0,
+                d_row: 0,
+                d_col: 0,
+            });
         }
         match self.step() {
-            Some((entry, d_row, d_col)) => {
-                Some(Visit { row: self.row, col: self.col, entry, d_row: d_row as i8, d_col: d_col as i8 })
-            }
+            Some((entry, d_row, d_col)) => Some(Visit {
+                row: self.row,
+                col: self.col,
+                entry,
+                d_row: d_row as i8,
+                d_col: d_col as i8,
+            }),
             None => {
                 self.done = true;
                 None
@@ -279,7 +316,11 @@ pub fn segment_cells(start: (f64, f64), end: (f64, f64)) -> Result<Vec<Visit>, C
 /// (value 0), and at every corner step both side cells must be free too.
 pub(crate) fn segment_free(grid: &[i8], rows: usize, cols: usize, traversal: Traversal) -> bool {
     let free = |(r, c): (isize, isize)| {
-        r >= 0 && c >= 0 && (r as usize) < rows && (c as usize) < cols && grid[r as usize * cols + c as usize] == 0
+        r >= 0
+            && c >= 0
+            && (r as usize) < rows
+            && (c as usize) < cols
+            && grid[r as usize * cols + c as usize] == 0
     };
     for visit in traversal {
         if !free((visit.row, visit.col)) {
@@ -302,18 +343,27 @@ mod tests {
 
     #[test]
     fn axis_ray_enters_each_cell_at_half_integers() {
-        let visits: Vec<Visit> = Traversal::ray((2.0, 3.0), (0.0, 1.0), 3.0).unwrap().collect();
+        let visits: Vec<Visit> = Traversal::ray((2.0, 3.0), (0.0, 1.0), 3.0)
+            .unwrap()
+            .collect();
         assert_eq!(cells(&visits), vec![(2, 3), (2, 4), (2, 5), (2, 6)]);
         let entries: Vec<f64> = visits.iter().map(|v| v.entry).collect();
         assert_eq!(entries, vec![0.0, 0.5, 1.5, 2.5]);
         // Range 3.5 also reaches the cell entered at exactly 3.5.
-        assert_eq!(Traversal::ray((2.0, 3.0), (0.0, -1.0), 3.5).unwrap().count(), 5);
+        assert_eq!(
+            Traversal::ray((2.0, 3.0), (0.0, -1.0), 3.5)
+                .unwrap()
+                .count(),
+            5
+        );
     }
 
     #[test]
     fn diagonal_from_a_centre_steps_through_corners() {
         let angle = std::f64::consts::FRAC_PI_4;
-        let visits: Vec<Visit> = Traversal::ray((0.0, 0.0), (angle.sin(), angle.cos()), 3.0).unwrap().collect();
+        let visits: Vec<Visit> = Traversal::ray((0.0, 0.0), (angle.sin(), angle.cos()), 3.0)
+            .unwrap()
+            .collect();
         assert_eq!(cells(&visits), vec![(0, 0), (1, 1), (2, 2)]);
         assert!(visits[1].is_corner());
         assert_eq!(visits[1].sides(), [(1, 0), (0, 1)]);
@@ -321,7 +371,9 @@ mod tests {
         // All four diagonals.
         for k in [1, 3, 5, 7] {
             let a = k as f64 * std::f64::consts::FRAC_PI_4;
-            let v: Vec<Visit> = Traversal::ray((5.0, 5.0), (a.sin(), a.cos()), 2.2).unwrap().collect();
+            let v: Vec<Visit> = Traversal::ray((5.0, 5.0), (a.sin(), a.cos()), 2.2)
+                .unwrap()
+                .collect();
             assert_eq!(v.len(), 3, "bearing {k} pi/4");
             assert!(v[1].is_corner() && v[2].is_corner());
         }
@@ -341,14 +393,20 @@ mod tests {
         assert_eq!(visits.first().map(|v| (v.row, v.col)), Some((0, 0)));
         assert_eq!(visits.last().map(|v| (v.row, v.col)), Some((3, 4)));
         for pair in visits.windows(2) {
-            assert_eq!((pair[1].row - pair[0].row).abs() + (pair[1].col - pair[0].col).abs(), 1);
+            assert_eq!(
+                (pair[1].row - pair[0].row).abs() + (pair[1].col - pair[0].col).abs(),
+                1
+            );
             assert!(pair[1].entry > pair[0].entry);
         }
     }
 
     #[test]
     fn zero_length_segment_is_its_cell() {
-        assert_eq!(cells(&segment_cells((1.4, -0.6), (1.4, -0.6)).unwrap()), vec![(1, -1)]);
+        assert_eq!(
+            cells(&segment_cells((1.4, -0.6), (1.4, -0.6)).unwrap()),
+            vec![(1, -1)]
+        );
         // Cells are half-open: 0.5 belongs to cell 1.
         assert_eq!(cell_of(0.5, -0.5), (1, 0));
     }
@@ -357,7 +415,8 @@ mod tests {
     fn motion_corner_rule_needs_both_sides_free() {
         // 3 x 3, moving from (0, 0) to (2, 2) through corners.
         let mut grid = vec![0i8; 9];
-        let go = |g: &[i8]| segment_free(g, 3, 3, Traversal::segment((0.0, 0.0), (2.0, 2.0)).unwrap());
+        let go =
+            |g: &[i8]| segment_free(g, 3, 3, Traversal::segment((0.0, 0.0), (2.0, 2.0)).unwrap());
         assert!(go(&grid));
         grid[1] = 1; // (0, 1): one side occupied
         assert!(!go(&grid));
@@ -367,7 +426,12 @@ mod tests {
         grid[4] = 1; // the diagonal cell itself
         assert!(!go(&grid));
         // Leaving the grid blocks.
-        assert!(!segment_free(&[0; 9], 3, 3, Traversal::segment((0.0, 0.0), (0.0, 2.6)).unwrap()));
+        assert!(!segment_free(
+            &[0; 9],
+            3,
+            3,
+            Traversal::segment((0.0, 0.0), (0.0, 2.6)).unwrap()
+        ));
     }
 
     #[test]
@@ -377,6 +441,12 @@ mod tests {
         assert!(Traversal::ray((0.0, 0.0), (1.0, 0.0), -1.0).is_err());
         assert!(Traversal::ray((0.0, 0.0), (1.0, 0.0), f64::NAN).is_err());
         assert!(Traversal::segment((0.0, 0.0), (f64::INFINITY, 0.0)).is_err());
-        assert_eq!(Traversal::ray((0.0, 0.0), (1.0, 0.0), f64::INFINITY).unwrap().take(10).count(), 10);
+        assert_eq!(
+            Traversal::ray((0.0, 0.0), (1.0, 0.0), f64::INFINITY)
+                .unwrap()
+                .take(10)
+                .count(),
+            10
+        );
     }
 }

@@ -42,7 +42,11 @@ fn core_err(err: CoreError) -> PyErr {
 /// Run `work` without the GIL and turn a panic into a `RuntimeError`.
 fn run<T: Send>(py: Python<'_>, work: impl FnOnce() -> Result<T, CoreError> + Send) -> PyResult<T> {
     py.allow_threads(|| catch_unwind(AssertUnwindSafe(work)))
-        .map_err(|_| PyRuntimeError::new_err("internal error in mrlsp_env._core (a Rust panic); please report it"))?
+        .map_err(|_| {
+            PyRuntimeError::new_err(
+                "internal error in mrlsp_env._core (a Rust panic); please report it",
+            )
+        })?
         .map_err(core_err)
 }
 
@@ -62,7 +66,10 @@ fn read_array<T: Element + Copy>(
 ) -> PyResult<Array<T>> {
     let buffer = checked_buffer::<T>(name, obj, dtype, ndim)?;
     let data = buffer.to_vec(py)?;
-    Ok(Array { data, shape: buffer.shape().to_vec() })
+    Ok(Array {
+        data,
+        shape: buffer.shape().to_vec(),
+    })
 }
 
 fn grid_shape(array_shape: &[usize]) -> Shape {
@@ -71,11 +78,17 @@ fn grid_shape(array_shape: &[usize]) -> Shape {
 
 /// A fresh, uninitialised numpy array of `dtype` and `shape`.
 fn empty_array<'py>(py: Python<'py>, shape: &[usize], dtype: &str) -> PyResult<&'py PyAny> {
-    py.import("numpy")?.call_method1("empty", (PyTuple::new(py, shape), dtype))
+    py.import("numpy")?
+        .call_method1("empty", (PyTuple::new(py, shape), dtype))
 }
 
 /// A fresh numpy array of `dtype` and `shape` filled from `data`.
-fn new_array<'py, T: Element + Copy>(py: Python<'py>, data: &[T], shape: &[usize], dtype: &str) -> PyResult<&'py PyAny> {
+fn new_array<'py, T: Element + Copy>(
+    py: Python<'py>,
+    data: &[T],
+    shape: &[usize],
+    dtype: &str,
+) -> PyResult<&'py PyAny> {
     let out = empty_array(py, shape, dtype)?;
     let buffer = PyBuffer::<T>::get(out)?;
     buffer.copy_from_slice(py, data)?;
@@ -93,10 +106,15 @@ fn read_cells(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<Vec<(usize, u
     cells
         .data
         .chunks_exact(2)
-        .map(|rc| match (usize::try_from(rc[0]), usize::try_from(rc[1])) {
-            (Ok(r), Ok(c)) => Ok((r, c)),
-            _ => Err(PyIndexError::new_err(format!("{name}: cell ({}, {}) is outside the grid", rc[0], rc[1]))),
-        })
+        .map(
+            |rc| match (usize::try_from(rc[0]), usize::try_from(rc[1])) {
+                (Ok(r), Ok(c)) => Ok((r, c)),
+                _ => Err(PyIndexError::new_err(format!(
+                    "{name}: cell ({}, {}) is outside the grid",
+                    rc[0], rc[1]
+                ))),
+            },
+        )
         .collect()
 }
 
@@ -105,13 +123,22 @@ fn read_cells(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<Vec<(usize, u
 /// traversable: uint8[rows, cols] C-contiguous (non-zero: passable);
 /// sources: int64[k, 2] C-contiguous (row, col) cells.
 #[pyfunction]
-fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) -> PyResult<&'py PyAny> {
+fn distance_field<'py>(
+    py: Python<'py>,
+    traversable: &PyAny,
+    sources: &PyAny,
+) -> PyResult<&'py PyAny> {
     let mask = read_array::<u8>(py, "traversable", traversable, "uint8", 2)?;
     let cells = read_cells(py, "sources", sources)?;
     let shape = grid_shape(&mask.shape);
     // Written straight into the numpy array: one fresh buffer instead of two copies.
     let (out, dist) = fresh_array::<f64>(py, &mask.shape, "float64")?;
-    run(py, || WORKSPACE.with(|ws| ws.borrow_mut().distance_field_into(&mask.data, shape, &cells, dist)))?;
+    run(py, || {
+        WORKSPACE.with(|ws| {
+            ws.borrow_mut()
+                .distance_field_into(&mask.data, shape, &cells, dist)
+        })
+    })?;
     Ok(out)
 }
 
@@ -120,7 +147,12 @@ fn distance_field<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny) ->
 /// The distance field's values at `targets` (int64[k, 2]), from a search that stops
 /// once they are final.
 #[pyfunction]
-fn distances_at<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny, targets: &PyAny) -> PyResult<&'py PyAny> {
+fn distances_at<'py>(
+    py: Python<'py>,
+    traversable: &PyAny,
+    sources: &PyAny,
+    targets: &PyAny,
+) -> PyResult<&'py PyAny> {
     let mask = read_array::<u8>(py, "traversable", traversable, "uint8", 2)?;
     let cells = read_cells(py, "sources", sources)?;
     let wanted = read_cells(py, "targets", targets)?;
@@ -130,8 +162,12 @@ fn distances_at<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny, targ
             FIELD.with(|field| {
                 let mut field = field.borrow_mut();
                 field.resize(shape.len(), 0.0);
-                ws.borrow_mut().distances_until_into(&mask.data, shape, &cells, &wanted, &mut field)?;
-                Ok(wanted.iter().map(|&(row, col)| field[shape.index(row, col)]).collect::<Vec<f64>>())
+                ws.borrow_mut()
+                    .distances_until_into(&mask.data, shape, &cells, &wanted, &mut field)?;
+                Ok(wanted
+                    .iter()
+                    .map(|&(row, col)| field[shape.index(row, col)])
+                    .collect::<Vec<f64>>())
             })
         })
     })?;
@@ -140,14 +176,24 @@ fn distances_at<'py>(py: Python<'py>, traversable: &PyAny, sources: &PyAny, targ
 
 /// shortest_path(distances, row, col) -> int64[k, 2]
 #[pyfunction]
-fn shortest_path<'py>(py: Python<'py>, distances: &PyAny, row: i64, col: i64) -> PyResult<&'py PyAny> {
+fn shortest_path<'py>(
+    py: Python<'py>,
+    distances: &PyAny,
+    row: i64,
+    col: i64,
+) -> PyResult<&'py PyAny> {
     let dist = read_array::<f64>(py, "distances", distances, "float64", 2)?;
     let (Ok(r), Ok(c)) = (usize::try_from(row), usize::try_from(col)) else {
-        return Err(PyIndexError::new_err(format!("target: cell ({row}, {col}) is outside the grid")));
+        return Err(PyIndexError::new_err(format!(
+            "target: cell ({row}, {col}) is outside the grid"
+        )));
     };
     let shape = grid_shape(&dist.shape);
     let path = run(py, || grid::shortest_path(&dist.data, shape, (r, c)))?;
-    let flat: Vec<i64> = path.iter().flat_map(|&(r, c)| [r as i64, c as i64]).collect();
+    let flat: Vec<i64> = path
+        .iter()
+        .flat_map(|&(r, c)| [r as i64, c as i64])
+        .collect();
     new_array(py, &flat, &[path.len(), 2], "int64")
 }
 
@@ -162,10 +208,16 @@ fn inflate<'py>(py: Python<'py>, occupied: &PyAny, radius_cells: f64) -> PyResul
 
 /// connected_components(mask, connectivity) -> (int32[rows, cols], count)
 #[pyfunction]
-fn connected_components<'py>(py: Python<'py>, mask: &PyAny, connectivity: u32) -> PyResult<(&'py PyAny, usize)> {
+fn connected_components<'py>(
+    py: Python<'py>,
+    mask: &PyAny,
+    connectivity: u32,
+) -> PyResult<(&'py PyAny, usize)> {
     let cells = read_array::<u8>(py, "mask", mask, "uint8", 2)?;
     let shape = grid_shape(&cells.shape);
-    let (labels, count) = run(py, || grid::connected_components(&cells.data, shape, connectivity))?;
+    let (labels, count) = run(py, || {
+        grid::connected_components(&cells.data, shape, connectivity)
+    })?;
     Ok((new_array(py, &labels, &cells.shape, "int32")?, count))
 }
 
@@ -174,7 +226,11 @@ fn connected_components<'py>(py: Python<'py>, mask: &PyAny, connectivity: u32) -
 
 /// A fresh numpy array of `dtype` and `shape`, and a mutable view of its elements for
 /// Rust to fill (with the GIL released) before Python sees the array.
-fn fresh_array<'py, T: Element>(py: Python<'py>, shape: &[usize], dtype: &str) -> PyResult<(&'py PyAny, &'py mut [T])> {
+fn fresh_array<'py, T: Element>(
+    py: Python<'py>,
+    shape: &[usize],
+    dtype: &str,
+) -> PyResult<(&'py PyAny, &'py mut [T])> {
     let out = empty_array(py, shape, dtype)?;
     let buffer = PyBuffer::<T>::get(out)?;
     let cells = buffer
@@ -188,13 +244,20 @@ fn fresh_array<'py, T: Element>(py: Python<'py>, shape: &[usize], dtype: &str) -
 
 /// The buffer of a C-contiguous `ndim`-D array of `dtype`, or a `TypeError` /
 /// `ValueError` that names `name` and says what is allowed.
-fn checked_buffer<T: Element>(name: &str, obj: &PyAny, dtype: &str, ndim: usize) -> PyResult<PyBuffer<T>> {
+fn checked_buffer<T: Element>(
+    name: &str,
+    obj: &PyAny,
+    dtype: &str,
+    ndim: usize,
+) -> PyResult<PyBuffer<T>> {
     let buffer = PyBuffer::<T>::get(obj).map_err(|_| {
         let got = obj
             .getattr("dtype")
             .map(|d| d.to_string())
             .unwrap_or_else(|_| obj.get_type().name().unwrap_or("?").to_string());
-        PyTypeError::new_err(format!("{name} must be a numpy array of dtype {dtype}, got {got}"))
+        PyTypeError::new_err(format!(
+            "{name} must be a numpy array of dtype {dtype}, got {got}"
+        ))
     })?;
     if buffer.dimensions() != ndim {
         return Err(PyValueError::new_err(format!(
@@ -213,7 +276,8 @@ fn checked_buffer<T: Element>(name: &str, obj: &PyAny, dtype: &str, ndim: usize)
 
 /// A non-negative Python integer as a `usize`, or a `ValueError` naming `name`.
 fn count(name: &str, value: i64) -> PyResult<usize> {
-    usize::try_from(value).map_err(|_| PyValueError::new_err(format!("{name} must be non-negative, got {value}")))
+    usize::try_from(value)
+        .map_err(|_| PyValueError::new_err(format!("{name} must be non-negative, got {value}")))
 }
 
 /// `float64[n, 2]` `(row, col)` positions.
@@ -229,10 +293,18 @@ fn read_positions(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<Vec<(f64,
 }
 
 /// A `uint8[256]`-like table of `T` read from a 1-D array of exactly 256 entries.
-fn read_table<T: Element + Copy>(py: Python<'_>, name: &str, obj: &PyAny, dtype: &str) -> PyResult<Vec<T>> {
+fn read_table<T: Element + Copy>(
+    py: Python<'_>,
+    name: &str,
+    obj: &PyAny,
+    dtype: &str,
+) -> PyResult<Vec<T>> {
     let array = read_array::<T>(py, name, obj, dtype, 1)?;
     if array.shape[0] != 256 {
-        return Err(PyValueError::new_err(format!("{name} must have 256 entries (one per class), got {}", array.shape[0])));
+        return Err(PyValueError::new_err(format!(
+            "{name} must have 256 entries (one per class), got {}",
+            array.shape[0]
+        )));
     }
     Ok(array.data)
 }
@@ -240,7 +312,10 @@ fn read_table<T: Element + Copy>(py: Python<'_>, name: &str, obj: &PyAny, dtype:
 fn read_rgb_table(py: Python<'_>, name: &str, obj: &PyAny) -> PyResult<[[u8; 3]; 256]> {
     let array = read_array::<u8>(py, name, obj, "uint8", 2)?;
     if array.shape != [256, 3] {
-        return Err(PyValueError::new_err(format!("{name} must have shape (256, 3), got {:?}", array.shape)));
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (256, 3), got {:?}",
+            array.shape
+        )));
     }
     let mut table = [[0u8; 3]; 256];
     for (entry, rgb) in table.iter_mut().zip(array.data.chunks_exact(3)) {
@@ -259,7 +334,8 @@ struct PyLaser {
 impl PyLaser {
     #[new]
     fn new(num_beams: i64, range_cells: f64) -> PyResult<Self> {
-        let inner = laser::Laser::new(count("num_beams", num_beams)?, range_cells).map_err(core_err)?;
+        let inner =
+            laser::Laser::new(count("num_beams", num_beams)?, range_cells).map_err(core_err)?;
         Ok(PyLaser { inner })
     }
 
@@ -280,7 +356,13 @@ impl PyLaser {
 
     /// scan(occupancy, known, cells) -> int8[rows, cols]: a fresh copy of `known` merged
     /// with what robots at `cells` observe in the true map `occupancy`.
-    fn scan<'py>(&self, py: Python<'py>, occupancy: &PyAny, known: &PyAny, cells: &PyAny) -> PyResult<&'py PyAny> {
+    fn scan<'py>(
+        &self,
+        py: Python<'py>,
+        occupancy: &PyAny,
+        known: &PyAny,
+        cells: &PyAny,
+    ) -> PyResult<&'py PyAny> {
         let occ = read_array::<i8>(py, "occupancy", occupancy, "int8", 2)?;
         let seen = checked_buffer::<i8>("known", known, "int8", 2)?;
         if seen.shape() != occ.shape {
@@ -302,12 +384,18 @@ impl PyLaser {
     /// beam_offsets(k) -> int64[m, 2]: cell offsets of beam `k` from the sensor's cell.
     fn beam_offsets<'py>(&self, py: Python<'py>, k: i64) -> PyResult<&'py PyAny> {
         let offsets = self.inner.beam_offsets(count("k", k)?).map_err(core_err)?;
-        let flat: Vec<i64> = offsets.iter().flat_map(|&(r, c)| [r as i64, c as i64]).collect();
+        let flat: Vec<i64> = offsets
+            .iter()
+            .flat_map(|&(r, c)| [r as i64, c as i64])
+            .collect();
         new_array(py, &flat, &[offsets.len(), 2], "int64")
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> (&'py PyType, (usize, f64)) {
-        (py.get_type::<PyLaser>(), (self.inner.num_beams(), self.inner.range_cells()))
+        (
+            py.get_type::<PyLaser>(),
+            (self.inner.num_beams(), self.inner.range_cells()),
+        )
     }
 }
 
@@ -353,7 +441,10 @@ impl PyCamera {
         let approach_wall = std::array::from_fn(|k| u8::try_from(approach[k]).ok());
         let ceiling = read_array::<u8>(py, "ceiling_rgb", ceiling_rgb, "uint8", 1)?;
         let [r, g, b] = ceiling.data[..] else {
-            return Err(PyValueError::new_err(format!("ceiling_rgb must have 3 entries, got {}", ceiling.data.len())));
+            return Err(PyValueError::new_err(format!(
+                "ceiling_rgb must have 3 entries, got {}",
+                ceiling.data.len()
+            )));
         };
         let palette = Palette {
             solid: flags("solid", solid)?,
@@ -378,14 +469,27 @@ impl PyCamera {
     }
 
     /// render(semantic, positions, threads) -> uint8[n, height, width, 3].
-    fn render<'py>(&self, py: Python<'py>, semantic: &PyAny, positions: &PyAny, threads: i64) -> PyResult<&'py PyAny> {
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        semantic: &PyAny,
+        positions: &PyAny,
+        threads: i64,
+    ) -> PyResult<&'py PyAny> {
         let grid = read_array::<u8>(py, "semantic", semantic, "uint8", 2)?;
         let positions = read_positions(py, "positions", positions)?;
         let threads = count("threads", threads)?;
         let shape = grid_shape(&grid.shape);
         let config = self.inner.config();
-        let (out, data) = fresh_array::<u8>(py, &[positions.len(), config.height, config.width, 3], "uint8")?;
-        run(py, || self.inner.render_into(&grid.data, shape, &positions, threads, data))?;
+        let (out, data) = fresh_array::<u8>(
+            py,
+            &[positions.len(), config.height, config.width, 3],
+            "uint8",
+        )?;
+        run(py, || {
+            self.inner
+                .render_into(&grid.data, shape, &positions, threads, data)
+        })?;
         Ok(out)
     }
 
@@ -401,7 +505,11 @@ impl PyCamera {
         let grid = read_array::<u8>(py, "semantic", semantic, "uint8", 2)?;
         let shape = grid_shape(&grid.shape);
         let width = self.inner.config().width;
-        let hits = run(py, || (0..width).map(|j| self.inner.column_hit(&grid.data, shape, (row, col), j)).collect::<Result<Vec<_>, _>>())?;
+        let hits = run(py, || {
+            (0..width)
+                .map(|j| self.inner.column_hit(&grid.data, shape, (row, col), j))
+                .collect::<Result<Vec<_>, _>>()
+        })?;
         let distance: Vec<f64> = hits.iter().map(|h| h.distance_cells).collect();
         let hit_class: Vec<u8> = hits.iter().map(|h| h.hit_class).collect();
         let wall_class: Vec<u8> = hits.iter().map(|h| h.wall_class).collect();
@@ -435,7 +543,11 @@ fn with_grid_view<T>(
         unsafe { std::slice::from_raw_parts(buffer.buf_ptr() as *const i8, len) }
     };
     catch_unwind(AssertUnwindSafe(|| work(view, shape)))
-        .map_err(|_| PyRuntimeError::new_err("internal error in mrlsp_env._core (a Rust panic); please report it"))?
+        .map_err(|_| {
+            PyRuntimeError::new_err(
+                "internal error in mrlsp_env._core (a Rust panic); please report it",
+            )
+        })?
         .map_err(core_err)
 }
 
@@ -453,24 +565,48 @@ fn move_robots<'py>(
     let positions = read_positions(py, "positions", positions)?;
     let actions = read_array::<i64>(py, "actions", actions, "int64", 1)?;
     let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
-    let outcome = with_grid_view(py, "grid", grid, |grid, shape| moves.step(grid, shape, &positions, &actions.data))?;
-    let flat: Vec<f64> = outcome.positions.iter().flat_map(|&(r, c)| [r, c]).collect();
+    let outcome = with_grid_view(py, "grid", grid, |grid, shape| {
+        moves.step(grid, shape, &positions, &actions.data)
+    })?;
+    let flat: Vec<f64> = outcome
+        .positions
+        .iter()
+        .flat_map(|&(r, c)| [r, c])
+        .collect();
     let n = outcome.travelled_cells.len();
-    Ok((new_array(py, &flat, &[n, 2], "float64")?, new_array(py, &outcome.travelled_cells, &[n], "float64")?))
+    Ok((
+        new_array(py, &flat, &[n, 2], "float64")?,
+        new_array(py, &outcome.travelled_cells, &[n], "float64")?,
+    ))
 }
 
 /// action_masks(grid, positions, step_cells, num_headings) -> int8[n, num_headings + 1].
 #[pyfunction]
-fn action_masks<'py>(py: Python<'py>, grid: &PyAny, positions: &PyAny, step_cells: f64, num_headings: i64) -> PyResult<&'py PyAny> {
+fn action_masks<'py>(
+    py: Python<'py>,
+    grid: &PyAny,
+    positions: &PyAny,
+    step_cells: f64,
+    num_headings: i64,
+) -> PyResult<&'py PyAny> {
     let positions = read_positions(py, "positions", positions)?;
     let moves = Moves::new(step_cells, count("num_headings", num_headings)?).map_err(core_err)?;
-    let masks = with_grid_view(py, "grid", grid, |grid, shape| moves.masks(grid, shape, &positions))?;
+    let masks = with_grid_view(py, "grid", grid, |grid, shape| {
+        moves.masks(grid, shape, &positions)
+    })?;
     new_array(py, &masks, &[positions.len(), moves.num_actions()], "int8")
 }
 
 /// segment_clear(grid, start_row, start_col, end_row, end_col) -> bool.
 #[pyfunction]
-fn segment_clear(py: Python<'_>, grid: &PyAny, start_row: f64, start_col: f64, end_row: f64, end_col: f64) -> PyResult<bool> {
+fn segment_clear(
+    py: Python<'_>,
+    grid: &PyAny,
+    start_row: f64,
+    start_col: f64,
+    end_row: f64,
+    end_col: f64,
+) -> PyResult<bool> {
     with_grid_view(py, "grid", grid, |grid, shape| {
         motion::segment_clear(grid, shape, (start_row, start_col), (end_row, end_col))
     })
@@ -486,20 +622,32 @@ fn segment_cells<'py>(
     end_row: f64,
     end_col: f64,
 ) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
-    let visits = run(py, || raycast::segment_cells((start_row, start_col), (end_row, end_col)))?;
-    let cells: Vec<i64> = visits.iter().flat_map(|v| [v.row as i64, v.col as i64]).collect();
+    let visits = run(py, || {
+        raycast::segment_cells((start_row, start_col), (end_row, end_col))
+    })?;
+    let cells: Vec<i64> = visits
+        .iter()
+        .flat_map(|v| [v.row as i64, v.col as i64])
+        .collect();
     let entry: Vec<f64> = visits.iter().map(|v| v.entry).collect();
     let corner: Vec<u8> = visits.iter().map(|v| u8::from(v.is_corner())).collect();
     let k = visits.len();
     let corner = new_array(py, &corner, &[k], "uint8")?.call_method1("astype", ("bool",))?;
-    Ok((new_array(py, &cells, &[k, 2], "int64")?, new_array(py, &entry, &[k], "float64")?, corner))
+    Ok((
+        new_array(py, &cells, &[k, 2], "int64")?,
+        new_array(py, &entry, &[k], "float64")?,
+        corner,
+    ))
 }
 
 // ---------------------------------------------------------------------------------
 // Frontiers and subgoal distances (`mrlsp_env.subgoals`).
 
 fn flat_cells(cells: &[(usize, usize)]) -> Vec<i64> {
-    cells.iter().flat_map(|&(r, c)| [r as i64, c as i64]).collect()
+    cells
+        .iter()
+        .flat_map(|&(r, c)| [r as i64, c as i64])
+        .collect()
 }
 
 /// frontier_mask(known) -> uint8[rows, cols]: 1 on unknown cells with a free 8-neighbour.
@@ -514,7 +662,10 @@ fn frontier_mask<'py>(py: Python<'py>, known: &PyAny) -> PyResult<&'py PyAny> {
 /// extract_frontiers(known) -> (int64[K, 2] cells of all frontiers, int64[m + 1] offsets
 /// of each frontier's cells, float64[m, 2] centroids, int64[m, 2] frontier points).
 #[pyfunction]
-fn extract_frontiers<'py>(py: Python<'py>, known: &PyAny) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny, &'py PyAny)> {
+fn extract_frontiers<'py>(
+    py: Python<'py>,
+    known: &PyAny,
+) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny, &'py PyAny)> {
     let grid = read_array::<i8>(py, "known", known, "int8", 2)?;
     let shape = grid_shape(&grid.shape);
     let frontiers = run(py, || frontier::extract_frontiers(&grid.data, shape))?;
@@ -525,8 +676,14 @@ fn extract_frontiers<'py>(py: Python<'py>, known: &PyAny) -> PyResult<(&'py PyAn
         cells.extend(flat_cells(&f.cells));
         offsets.push((cells.len() / 2) as i64);
     }
-    let centroids: Vec<f64> = frontiers.iter().flat_map(|f| [f.centroid.0, f.centroid.1]).collect();
-    let points: Vec<i64> = frontiers.iter().flat_map(|f| [f.point.0 as i64, f.point.1 as i64]).collect();
+    let centroids: Vec<f64> = frontiers
+        .iter()
+        .flat_map(|f| [f.centroid.0, f.centroid.1])
+        .collect();
+    let points: Vec<i64> = frontiers
+        .iter()
+        .flat_map(|f| [f.point.0 as i64, f.point.1 as i64])
+        .collect();
     Ok((
         new_array(py, &cells, &[cells.len() / 2, 2], "int64")?,
         new_array(py, &offsets, &[m + 1], "int64")?,
@@ -552,8 +709,11 @@ fn subgoal_distances<'py>(
     let robots = read_cells(py, "robot_cells", robot_cells)?;
     let points = read_cells(py, "frontier_points", frontier_points)?;
     let cells = read_cells(py, "frontier_cells", frontier_cells)?;
-    let (Ok(goal_row), Ok(goal_col)) = (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1)) else {
-        return Err(PyIndexError::new_err(format!("goal_cell: cell {goal_cell:?} is outside the grid")));
+    let (Ok(goal_row), Ok(goal_col)) = (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1))
+    else {
+        return Err(PyIndexError::new_err(format!(
+            "goal_cell: cell {goal_cell:?} is outside the grid"
+        )));
     };
     let shape = grid_shape(&grid.shape);
     let query = SubgoalQuery {
@@ -564,10 +724,14 @@ fn subgoal_distances<'py>(
         between_frontiers,
     };
     let d = run(py, || {
-        SUBGOAL_WORKSPACE.with(|ws| frontier::subgoal_distances(&grid.data, shape, &query, &mut ws.borrow_mut()))
+        SUBGOAL_WORKSPACE
+            .with(|ws| frontier::subgoal_distances(&grid.data, shape, &query, &mut ws.borrow_mut()))
     })?;
     let (n, m) = (robots.len(), points.len());
-    let between = d.frontier_to_frontier.map(|f| new_array(py, &f, &[m, m], "float64")).transpose()?;
+    let between = d
+        .frontier_to_frontier
+        .map(|f| new_array(py, &f, &[m, m], "float64"))
+        .transpose()?;
     Ok((
         new_array(py, &d.robot_to_frontier, &[n, m], "float64")?,
         new_array(py, &d.frontier_to_goal, &[m], "float64")?,
@@ -588,7 +752,13 @@ struct PropArrays {
 }
 
 impl PropArrays {
-    fn read(py: Python<'_>, prob_feasible: &PyAny, success_cost: &PyAny, exploration_cost: &PyAny, frontier_to_goal: &PyAny) -> PyResult<Self> {
+    fn read(
+        py: Python<'_>,
+        prob_feasible: &PyAny,
+        success_cost: &PyAny,
+        exploration_cost: &PyAny,
+        frontier_to_goal: &PyAny,
+    ) -> PyResult<Self> {
         let read = |name, obj| read_array::<f64>(py, name, obj, "float64", 1).map(|a| a.data);
         Ok(PropArrays {
             prob_feasible: read("prob_feasible", prob_feasible)?,
@@ -609,11 +779,21 @@ impl PropArrays {
 }
 
 /// `float64[rows, m]` with `m` columns (and `m` rows too when `square`), as flat data and rows.
-fn read_matrix(py: Python<'_>, name: &str, obj: &PyAny, m: usize, square: bool) -> PyResult<(Vec<f64>, usize)> {
+fn read_matrix(
+    py: Python<'_>,
+    name: &str,
+    obj: &PyAny,
+    m: usize,
+    square: bool,
+) -> PyResult<(Vec<f64>, usize)> {
     let array = read_array::<f64>(py, name, obj, "float64", 2)?;
     let (rows, cols) = (array.shape[0], array.shape[1]);
     if cols != m || (square && rows != m) {
-        let want = if square { format!("({m}, {m})") } else { format!("(n, {m})") };
+        let want = if square {
+            format!("({m}, {m})")
+        } else {
+            format!("(n, {m})")
+        };
         return Err(PyValueError::new_err(format!(
             "{name} must have shape {want}, one column per subgoal, got {:?}",
             array.shape
@@ -637,15 +817,27 @@ fn lsp_ordering_cost(
     frontier_to_frontier: &PyAny,
     prob_cutoff: f64,
 ) -> PyResult<f64> {
-    let props = PropArrays::read(py, prob_feasible, success_cost, exploration_cost, frontier_to_goal)?;
+    let props = PropArrays::read(
+        py,
+        prob_feasible,
+        success_cost,
+        exploration_cost,
+        frontier_to_goal,
+    )?;
     let m = props.prob_feasible.len();
     let (between, _) = read_matrix(py, "frontier_to_frontier", frontier_to_frontier, m, true)?;
     let order = read_array::<i64>(py, "order", order, "int64", 1)?
         .data
         .iter()
-        .map(|&s| usize::try_from(s).map_err(|_| PyIndexError::new_err(format!("order: subgoal {s} is not in [0, {m})"))))
+        .map(|&s| {
+            usize::try_from(s).map_err(|_| {
+                PyIndexError::new_err(format!("order: subgoal {s} is not in [0, {m})"))
+            })
+        })
         .collect::<PyResult<Vec<usize>>>()?;
-    run(py, || lsp::ordering_cost(props.props(), &between, prob_cutoff, &order, first_distance))
+    run(py, || {
+        lsp::ordering_cost(props.props(), &between, prob_cutoff, &order, first_distance)
+    })
 }
 
 /// lsp_costs(prob_feasible, success_cost, exploration_cost, frontier_to_goal,
@@ -663,11 +855,19 @@ fn lsp_costs<'py>(
     robot_to_frontier: &PyAny,
     prob_cutoff: f64,
 ) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
-    let props = PropArrays::read(py, prob_feasible, success_cost, exploration_cost, frontier_to_goal)?;
+    let props = PropArrays::read(
+        py,
+        prob_feasible,
+        success_cost,
+        exploration_cost,
+        frontier_to_goal,
+    )?;
     let m = props.prob_feasible.len();
     let (between, _) = read_matrix(py, "frontier_to_frontier", frontier_to_frontier, m, true)?;
     let (robots, n) = read_matrix(py, "robot_to_frontier", robot_to_frontier, m, false)?;
-    let costs = run(py, || lsp::lsp_costs(props.props(), &between, &robots, n, prob_cutoff))?;
+    let costs = run(py, || {
+        lsp::lsp_costs(props.props(), &between, &robots, n, prob_cutoff)
+    })?;
     let mut orderings = vec![-1i64; n * m];
     for (row, order) in orderings.chunks_exact_mut(m.max(1)).zip(&costs.orderings) {
         for (slot, &s) in row.iter_mut().zip(order) {
@@ -695,12 +895,21 @@ fn read_mrlsp_model(
     let m = props.prob_feasible.len();
     let (between, _) = read_matrix(py, "frontier_to_frontier", frontier_to_frontier, m, true)?;
     let (robots, n) = read_matrix(py, "robot_to_frontier", robot_to_frontier, m, false)?;
-    run(py, || mrlsp::Model::new(props.props(), &between, &robots, n))
+    run(py, || {
+        mrlsp::Model::new(props.props(), &between, &robots, n)
+    })
 }
 
 /// Root actions as `int64[A, n]` (-1: idle), visits `int64[A]` and values `float64[A]`.
-fn root_arrays<'py>(py: Python<'py>, root: &[RootAction], n: usize) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
-    let actions: Vec<i64> = root.iter().flat_map(|r| r.action.iter().map(|&f| code_to_i64(f))).collect();
+fn root_arrays<'py>(
+    py: Python<'py>,
+    root: &[RootAction],
+    n: usize,
+) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny)> {
+    let actions: Vec<i64> = root
+        .iter()
+        .flat_map(|r| r.action.iter().map(|&f| code_to_i64(f)))
+        .collect();
     let visits: Vec<i64> = root.iter().map(|r| r.visits as i64).collect();
     let values: Vec<f64> = root.iter().map(|r| r.value).collect();
     Ok((
@@ -735,13 +944,25 @@ fn mrlsp_plan<'py>(
     exploration: f64,
     seed: u64,
 ) -> PyResult<(&'py PyAny, &'py PyAny, &'py PyAny, &'py PyAny, usize, usize)> {
-    let props = (prob_feasible, success_cost, exploration_cost, frontier_to_goal);
+    let props = (
+        prob_feasible,
+        success_cost,
+        exploration_cost,
+        frontier_to_goal,
+    );
     let model = read_mrlsp_model(py, props, frontier_to_frontier, robot_to_frontier)?;
     let n = model.num_robots();
     let plan = run(py, || model.plan(samples, exploration, seed))?;
     let action: Vec<i64> = plan.action.iter().map(|&f| code_to_i64(f)).collect();
     let (actions, visits, values) = root_arrays(py, &plan.root, n)?;
-    Ok((new_array(py, &action, &[n], "int64")?, actions, visits, values, plan.nodes, plan.tree_bytes))
+    Ok((
+        new_array(py, &action, &[n], "int64")?,
+        actions,
+        visits,
+        values,
+        plan.nodes,
+        plan.tree_bytes,
+    ))
 }
 
 /// mrlsp_exact(prob_feasible, success_cost, exploration_cost, frontier_to_goal,
@@ -757,7 +978,12 @@ fn mrlsp_exact<'py>(
     frontier_to_frontier: &PyAny,
     robot_to_frontier: &PyAny,
 ) -> PyResult<(f64, &'py PyAny, &'py PyAny)> {
-    let props = (prob_feasible, success_cost, exploration_cost, frontier_to_goal);
+    let props = (
+        prob_feasible,
+        success_cost,
+        exploration_cost,
+        frontier_to_goal,
+    );
     let model = read_mrlsp_model(py, props, frontier_to_frontier, robot_to_frontier)?;
     let n = model.num_robots();
     let exact = run(py, || model.exact())?;
@@ -769,7 +995,14 @@ fn mrlsp_exact<'py>(
 #[pymodule]
 fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("__build__", if cfg!(debug_assertions) { "debug" } else { "release" })?;
+    m.add(
+        "__build__",
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+    )?;
     m.add_function(wrap_pyfunction!(distance_field, m)?)?;
     m.add_function(wrap_pyfunction!(distances_at, m)?)?;
     m.add_function(wrap_pyfunction!(shortest_path, m)?)?;
