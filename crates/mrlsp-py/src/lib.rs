@@ -132,14 +132,14 @@ fn distance_field<'py>(
     let cells = read_cells(py, "sources", sources)?;
     let shape = grid_shape(&mask.shape);
     // Written straight into the numpy array: one fresh buffer instead of two copies.
-    let (out, dist) = fresh_array::<f64>(py, &mask.shape, "float64")?;
-    run(py, || {
-        WORKSPACE.with(|ws| {
-            ws.borrow_mut()
-                .distance_field_into(&mask.data, shape, &cells, dist)
+    with_fresh_array::<f64, _>(py, &mask.shape, "float64", |dist| {
+        run(py, || {
+            WORKSPACE.with(|ws| {
+                ws.borrow_mut()
+                    .distance_field_into(&mask.data, shape, &cells, dist)
+            })
         })
-    })?;
-    Ok(out)
+    })
 }
 
 /// distances_at(traversable, sources, targets) -> float64[k]
@@ -224,22 +224,32 @@ fn connected_components<'py>(
 // ---------------------------------------------------------------------------------
 // Sensing and motion (`mrlsp_env.sensing`).
 
-/// A fresh numpy array of `dtype` and `shape`, and a mutable view of its elements for
-/// Rust to fill (with the GIL released) before Python sees the array.
-fn fresh_array<'py, T: Element>(
+/// A fresh numpy array of `dtype` and `shape`, filled by `fill` (which may release the
+/// GIL) before Python sees it.
+///
+/// The mutable view of the elements lives only inside `fill`, while the `PyBuffer` that
+/// keeps the array's memory exported and alive is held, so no reference outlives it.
+fn with_fresh_array<'py, T: Element, F>(
     py: Python<'py>,
     shape: &[usize],
     dtype: &str,
-) -> PyResult<(&'py PyAny, &'py mut [T])> {
+    fill: F,
+) -> PyResult<&'py PyAny>
+where
+    F: FnOnce(&mut [T]) -> PyResult<()>,
+{
     let out = empty_array(py, shape, dtype)?;
     let buffer = PyBuffer::<T>::get(out)?;
     let cells = buffer
         .as_mut_slice(py)
         .ok_or_else(|| PyRuntimeError::new_err("numpy.empty returned a read-only array"))?;
-    // SAFETY: `Cell<T>` has the layout of `T`, and the array was created just above and
-    // is not yet visible to any Python code, so this is the only reference to it.
+    // SAFETY: `Cell<T>` has the layout of `T`; the array was created just above and is
+    // not yet visible to any Python code, so this is the only reference to its elements,
+    // and `buffer` (which keeps them alive and exported) outlives `data`.
     let data = unsafe { std::slice::from_raw_parts_mut(cells.as_ptr() as *mut T, cells.len()) };
-    Ok((out, data))
+    fill(data)?;
+    drop(buffer);
+    Ok(out)
 }
 
 /// The buffer of a C-contiguous `ndim`-D array of `dtype`, or a `TypeError` /
@@ -375,10 +385,10 @@ impl PyLaser {
         let cells = read_cells(py, "cells", cells)?;
         let shape = grid_shape(&occ.shape);
         // `known` is copied once, straight into the fresh result, and merged there.
-        let (out, data) = fresh_array::<i8>(py, &occ.shape, "int8")?;
-        seen.copy_to_slice(py, data)?;
-        run(py, || self.inner.scan_into(&occ.data, data, shape, &cells))?;
-        Ok(out)
+        with_fresh_array::<i8, _>(py, &occ.shape, "int8", |data| {
+            seen.copy_to_slice(py, data)?;
+            run(py, || self.inner.scan_into(&occ.data, data, shape, &cells))
+        })
     }
 
     /// beam_offsets(k) -> int64[m, 2]: cell offsets of beam `k` from the sensor's cell.
@@ -481,16 +491,17 @@ impl PyCamera {
         let threads = count("threads", threads)?;
         let shape = grid_shape(&grid.shape);
         let config = self.inner.config();
-        let (out, data) = fresh_array::<u8>(
+        with_fresh_array::<u8, _>(
             py,
             &[positions.len(), config.height, config.width, 3],
             "uint8",
-        )?;
-        run(py, || {
-            self.inner
-                .render_into(&grid.data, shape, &positions, threads, data)
-        })?;
-        Ok(out)
+            |data| {
+                run(py, || {
+                    self.inner
+                        .render_into(&grid.data, shape, &positions, threads, data)
+                })
+            },
+        )
     }
 
     /// column_hits(semantic, row, col) -> (float64[width] distance_cells,
