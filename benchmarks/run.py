@@ -294,7 +294,7 @@ def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
         last = infos[agents[0]]
         record.update(
             success=bool(last["success"]),
-            cost_m=last["cost_m"],
+            cost_m=float(last["cost_m"]) if last["success"] else None,
             elapsed_m=elapsed_m,
             steps=int(last["steps"]),
             team_distance_m=float(last["team_distance_m"]),

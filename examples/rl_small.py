@@ -44,8 +44,8 @@ def random_baseline(world: str, seeds: list[int], robots: list[int], max_cycles:
                     "robots": n,
                     "seed": seed,
                     "success": last["success"],
-                    "cost_m": last["cost_m"],
-                    "elapsed_m": last["cost_m"] or last["steps"] * step_m,
+                    "cost_m": last["cost_m"] if last["success"] else None,
+                    "elapsed_m": last["cost_m"] if last["success"] else last["steps"] * step_m,
                     "steps": last["steps"],
                 }
             )

@@ -57,8 +57,7 @@ def main() -> None:
     summary = record_episode(env, args.out, policy=policy, seed=args.seed, fps=args.fps)
     env.close()
     info = next(iter(summary["infos"].values()), {})
-    cost = info.get("cost_m")
-    outcome = f"cost {cost:.1f} m" if cost is not None else "failed (no cost)"
+    outcome = f"cost {info['cost_m']:.1f} m" if info.get("success") else "failed (no cost)"
     print(
         f"{args.planner} on {args.world} seed {args.seed}, {args.robots} robots: {outcome}, "
         f"{summary['steps']} steps, team distance {info.get('team_distance_m', 0.0):.1f} m"

@@ -137,7 +137,7 @@ def test_truncates_at_max_cycles_and_agents_never_return():
         _, rewards, terms, truncs, infos = env.step({a: 16 for a in env.agents})
         assert rewards["robot_0"] == pytest.approx(-1.8 * 0.5)
     assert all(truncs.values()) and not any(terms.values())
-    assert infos["robot_0"]["cost_m"] is None and not infos["robot_0"]["success"]
+    assert infos["robot_0"]["cost_m"] == math.inf and not infos["robot_0"]["success"]
     assert env.agents == []
     with pytest.raises(RuntimeError, match="reset"):
         env.step({})
@@ -260,3 +260,20 @@ def test_bad_actions_are_rejected_and_nothing_changes():
     assert env.sim_state.steps == 1
     with pytest.raises(ValueError, match="robot_5"):
         env.action_space("robot_5")
+
+
+@pytest.mark.parametrize("kind", ["office", "maze"])
+def test_every_info_value_is_numeric_from_reset_on(kind):
+    # Spec-building wrappers (TorchRL's PettingZooWrapper) infer dtypes from the infos
+    # at reset; None there breaks them.
+    env = small_env(kind, num_robots=2, max_cycles=3)
+    _, infos = env.reset(seed=3)
+    seen = [infos]
+    while env.agents:
+        *_, infos = env.step({a: 16 for a in env.agents})
+        seen.append(infos)
+    for step in seen:
+        for info in step.values():
+            for key, value in info.items():
+                assert isinstance(value, bool | int | float), (key, value)
+    assert seen[0]["robot_0"]["cost_m"] == math.inf

@@ -205,7 +205,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
         step += 1
     env.close()
     last = infos[task.agents[0]] if infos else {}
-    cost = last.get("cost_m")
+    cost = last.get("cost_m") if last.get("success") else None  # inf until known
     out = _stack(rows, settings.image_shape)
     out["episode"] = np.array(
         [

@@ -255,7 +255,7 @@ def evaluate(
                     {a: int(x) for a, x in zip(agents, actions, strict=True)}
                 )
             last = infos[agents[0]]
-            cost = last["cost_m"]
+            cost = last["cost_m"] if last["success"] else None  # inf until known
             records.append(
                 {
                     "robots": int(n),
@@ -318,7 +318,7 @@ def _monitor_callback(args: TrainArgs, vec: Any, model_save: Any) -> Any:
                         step_m = float(vec.get_attr("cfg", [slot])[0].step_cells) * float(
                             vec.get_attr("world_config", [slot])[0].resolution_m
                         )
-                    cost = info.get("cost_m")
+                    cost = info.get("cost_m") if info.get("success") else None
                     elapsed = float(cost) if cost is not None else info["steps"] * step_m
                     self.episodes.append((bool(info.get("success")), elapsed, int(info["steps"])))
             self.bar.update(self.training_env.num_envs)

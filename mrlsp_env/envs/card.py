@@ -62,8 +62,10 @@ Termination:
     for every robot when one has travelled more than ``max_distance_cells`` (4000) or
     after ``max_cycles`` steps. No agent re-appears after it is done. ``infos`` hold the
     episode metrics: ``distance_m`` (this robot), ``team_distance_m``, ``cost_m`` (the
-    first arrival's distance, ``None`` before), ``steps``, ``success``,
-    ``first_arrival`` and ``world_seed``; nothing depends on wall-clock time.
+    first arrival's distance, ``inf`` before), ``steps``, ``success``, ``first_arrival``
+    and ``world_seed``. Every value is a number (or bool) from ``reset`` on, so
+    wrappers that build specs from the first infos work; nothing depends on wall-clock
+    time.
 
 Arguments:
     ``num_robots=1``, ``max_cycles=2500``, ``step_cells=1.8``, ``num_headings=16``,
@@ -88,6 +90,8 @@ Version History:
     (part of every world fingerprint, and stored with data sets, weights and policies,
     which refuse worlds of another version).
 
+    * v0, infos: ``cost_m`` is ``inf`` (was ``None``) until a robot reaches the goal, so
+      every info value is numeric from ``reset`` on (both worlds).
     * v0, office generator 2: the floorplans follow the reference generator "office2"
       more closely. Hallways may cross several others and so close loops (the old rule
       kept them a tree), lines grow towards the farthest boundary first, parallel lines
@@ -99,6 +103,8 @@ Version History:
 """,
     "maze": """
 Version History:
+    * v0, infos: ``cost_m`` is ``inf`` (was ``None``) until a robot reaches the goal, so
+      every info value is numeric from ``reset`` on (both worlds).
     * v0, maze generator 1: first release.
 """,
 }

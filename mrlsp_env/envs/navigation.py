@@ -358,7 +358,10 @@ class NavigationEnv(ParallelEnv):
         res = self._sim.resolution_m
         travelled = state.travelled_cells * res
         team = float(travelled.sum())
-        cost = None if not state.reached_goal else float(state.cost_cells * res)
+        # Numeric from reset on (inf until known), so spec-building wrappers such as
+        # TorchRL's can infer a dtype from the first infos; inf == inf keeps Gymnasium's
+        # determinism check (NaN would fail it), and a mean over it stays inf.
+        cost = float(state.cost_cells * res) if state.reached_goal else math.inf
         success = state.reached_goal
         return {
             agent: {
