@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import functools
 import pickle
-import time
 
 import numpy as np
 import pytest
@@ -47,10 +46,10 @@ def test_camera_off_passes_the_battery(kind):
     check(small_env_fn(kind, 2, camera=False), num_cycles=40)
 
 
+@pytest.mark.slow  # full-size worlds with the 128 x 512 camera
 @pytest.mark.parametrize("kind", ["office", "maze"])
 def test_full_size_smoke(kind):
     """A few steps of the full-size world with the default 128 x 512 camera."""
-    start = time.perf_counter()
     env = MODULES[kind].parallel_env(num_robots=2, render_mode="rgb_array")
     observations, infos = env.reset(seed=1000)
     space = env.observation_space("robot_0")
@@ -66,7 +65,6 @@ def test_full_size_smoke(kind):
         assert env.render().shape == shape
     clone = pickle.loads(pickle.dumps(env))
     assert clone.sim_state.steps == env.sim_state.steps == 5
-    assert time.perf_counter() - start < 10, "too slow for the default run: mark it slow"
 
 
 # ---- the battery catches faults ---------------------------------------------------------

@@ -79,6 +79,7 @@ def test_mrlsp_video_example(tmp_path):
     assert out.stat().st_size > 1000
 
 
+@pytest.mark.slow  # a subprocess that trains PPO
 def test_rl_small_example(tmp_path):
     pytest.importorskip("sb3_contrib")
     result = subprocess.run(

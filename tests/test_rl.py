@@ -552,6 +552,7 @@ def _corridor_env(num_robots: int = 1, max_cycles: int = 60):
     )
 
 
+@pytest.mark.slow  # PPO training
 def test_tiny_ppo_learns_the_corridor():
     """Identity-task check: one straight corridor, the goal 15 steps away at one end.
     A random policy (legal moves) never gets there in 60 steps; a few thousand steps

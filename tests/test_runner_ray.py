@@ -90,11 +90,13 @@ def test_generate_on_ray_writes_the_local_shards(ray_instance, tmp_path):
                 np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
+@pytest.mark.slow  # Ray start-up, interrupt and resume
 def test_sigint_on_ray_stops_cleanly_and_resumes(tmp_path):
     # A driver in a subprocess, with its own local Ray instance.
     interrupt_and_resume(tmp_path, "ray")
 
 
+@pytest.mark.slow  # Ray start-up in a subprocess
 def test_cli_on_ray(tmp_path):
     # `python -m` runs the module as __main__; its functions must still reach the workers.
     argv = ["--worlds", "maze", "--planners", "known_map", "--robots", "1", "--seeds", "2000"]

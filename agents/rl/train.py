@@ -427,7 +427,8 @@ def train(args: TrainArgs) -> dict[str, Any]:
         from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
     except ImportError as err:
         raise RuntimeError(
-            f"RL training needs the rl extra ({err}); install it with pip install -e '.[rl]'"
+            f"RL training needs Stable-Baselines3 ({err}), a dependency of mrlsp-env; "
+            "reinstall it with pip install -e ."
         ) from err
     from agents.rl.policy import PolicySettings, save_policy
 
