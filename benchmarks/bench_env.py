@@ -39,12 +39,13 @@ import gymnasium
 import numpy as np
 import pettingzoo
 
+from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__, maze_v0, office_v0
 from mrlsp_env.envs.model import Simulator
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 #: Training seeds (never the test maps 2000-2099).
 FIRST_SEED = 1000
 WORLDS = {"office": office_v0, "maze": maze_v0}

@@ -31,13 +31,14 @@ import numpy as np
 import scipy
 from scipy.sparse.csgraph import dijkstra
 
+from benchmarks import RESULTS_DIR
 from benchmarks.baselines import distance_field_scipy, grid_graph
 from mrlsp_env import __version__, grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, generate
 from mrlsp_env.maps.world import FREE
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 #: Training seeds (never the test maps 2000-2099).
 SEEDS = range(1000, 1020)
 

@@ -34,11 +34,12 @@ from agents import lsp
 from agents.learning.estimator import SubgoalEstimator, shipped_weights
 from agents.learning.features import subgoal_inputs
 from agents.learning.model import SubgoalNet
+from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 
 
 def _instance(rng: np.random.Generator, m: int, robots: int) -> dict[str, object]:

@@ -32,11 +32,12 @@ import numpy as np
 
 from agents.lsp import SubgoalProps
 from agents.mrlsp_search import plan
+from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 
 #: (robots, samples, target median [ms], authors' C++ planner [ms] or None).
 CASES = ((1, 15_000, 2.0, 470.0), (2, 15_000, 5.0, 730.0), (3, 15_000, 20.0, 1660.0))

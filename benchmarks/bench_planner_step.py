@@ -33,12 +33,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps.__main__ import parse_seeds
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 
 #: The rules off: the decisions of the first-wave planners (low-probability correction on).
 REFERENCE_RULE: dict[str, Any] = {

@@ -47,6 +47,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from benchmarks import RESULTS_DIR
 from benchmarks.backends import BACKENDS, check_backend, map_unordered
 from benchmarks.diagnostics import EpisodeTrace
 from mrlsp_env import maze_v0, office_v0
@@ -60,7 +61,6 @@ WORLDS: dict[str, Any] = {"office": office_v0, "maze": maze_v0}
 #: Env settings of the small worlds: the small maze's corridors are narrower than the
 #: default goal radius of 3 steps, so the goal is reached at 1 step.
 SMALL_ENV_KWARGS: dict[str, dict[str, Any]] = {"office": {}, "maze": {"goal_radius_steps": 1.0}}
-RESULTS_DIR = Path(__file__).resolve().parent / "results"
 DEFAULT_OUT = RESULTS_DIR / "leaderboard"
 DEFAULT_SMALL_OUT = RESULTS_DIR / "leaderboard_small"
 TEST_SEEDS = "2000-2099"

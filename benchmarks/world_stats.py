@@ -48,14 +48,14 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import leaderboard
+from benchmarks import RESULTS_DIR, leaderboard
 from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, maze, office
 from mrlsp_env.maps.__main__ import parse_seeds
 from mrlsp_env.maps.world import FREE, Semantic, World
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = RESULTS_DIR
 
 REFERENCE_SOURCE = (
     "RAIL-group/RAIL-group-software, modules/environments/environments/{generator}, run as"

@@ -21,7 +21,9 @@ from mrlsp_env.io import atomic_write_text
 
 __all__ = ["main", "policy_card"]
 
-DEFAULT_LEADERBOARD = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "leaderboard"
+DEFAULT_LEADERBOARD = Path(
+    "benchmarks", "results", "leaderboard"
+)  # relative to the working directory
 
 
 def _fmt(value: Any, digits: int = 1) -> str:
