@@ -12,8 +12,12 @@ unknown = -1, free = 0, occupied = 1.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from mrlsp_env import _core, maze_v0, office_v0
-from mrlsp_env.registration import register_envs
+from mrlsp_env import _shadowing
+
+_shadowing.check()  # before anything can import a foreign ``agents`` or ``benchmarks``
+
+from mrlsp_env import _core, maze_v0, office_v0  # noqa: E402
+from mrlsp_env.registration import register_envs  # noqa: E402
 
 try:
     __version__ = version("mrlsp-env")

@@ -36,3 +36,31 @@ def test_ci_runs_the_readme_test_command():
     command = re.search(r"<!-- test-command -->\s*```(?:bash|sh)?\n(.+?)\n```", readme, re.S)
     assert command, "README.md must mark its test command with <!-- test-command -->"
     assert command.group(1).strip() in ci
+
+
+def test_a_foreign_agents_package_gives_a_clear_error(tmp_path):
+    # The OpenAI Agents SDK imports as `agents`; found first on sys.path it would shadow
+    # the planners. Importing mrlsp_env must say so, naming both packages.
+    import subprocess
+    import sys
+
+    (tmp_path / "agents").mkdir()
+    (tmp_path / "agents" / "__init__.py").write_text("FOREIGN = True\n")
+    proc = subprocess.run(
+        [sys.executable, "-c", "import mrlsp_env"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode != 0
+    assert "ImportError" in proc.stderr and "'agents' resolves to" in proc.stderr
+    assert str(tmp_path / "agents") in proc.stderr and "mrlsp-env's" in proc.stderr
+    ok = subprocess.run(
+        [sys.executable, "-c", "import mrlsp_env, agents.registry"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert ok.returncode == 0, ok.stderr
