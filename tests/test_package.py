@@ -6,6 +6,8 @@ import ast
 import re
 from pathlib import Path
 
+import pytest
+
 import mrlsp_env
 from mrlsp_env import _core
 
@@ -64,3 +66,26 @@ def test_a_foreign_agents_package_gives_a_clear_error(tmp_path):
         timeout=120,
     )
     assert ok.returncode == 0, ok.stderr
+
+
+@pytest.mark.slow  # pip prepares the package's metadata once per interpreter
+@pytest.mark.parametrize("version", ["3.12", "3.13"])
+def test_newer_pythons_are_refused_with_a_clear_message(version):
+    # PyO3 0.17 (the crate Debian packages) predates CPython 3.12, and the bindings use the
+    # buffer protocol, which its abi3 build lacks; requires-python says so.
+    import subprocess
+    from pathlib import Path
+
+    # pyenv's interpreters, by their real paths (its shims refuse versions not selected).
+    found = sorted((Path.home() / ".pyenv" / "versions").glob(f"{version}.*/bin/python{version}"))
+    if not found:
+        pytest.skip(f"no python{version} here")
+    python = str(found[-1])
+    proc = subprocess.run(
+        [python, "-m", "pip", "install", "--dry-run", "--no-deps", str(ROOT)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode != 0
+    assert "requires a different Python" in proc.stderr and "<3.12" in proc.stderr
