@@ -405,7 +405,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
             watchdog.frozen = None  # a held target is gone or blocked: plan again
         committed = (
             self._commit.resolve(agents, ids, self._parents, problem.to_frontier)
-            if self.commit_margin is not None
+            if self._commit_margin(n) is not None
             else np.full(n, -1, dtype=np.int64)
         )
         self._decisions += 1
@@ -431,6 +431,10 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
             watchdog.freeze(dict(zip(agents, targets, strict=True)))
             self._freeze_now = False
         return columns
+
+    def _commit_margin(self, robots: int) -> float | None:
+        """The commitment margin of a team of ``robots`` (``None``: no commitment)."""
+        return self.commit_margin
 
     @abc.abstractmethod
     def _choose(

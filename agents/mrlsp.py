@@ -149,6 +149,10 @@ class MRLSPAgent(LearnedFrontierAgent):
         self.last_step: LSPStep | None = None
         self.last_picked = np.zeros(0, dtype=np.int64)
 
+    def _commit_margin(self, robots: int) -> float | None:
+        """MR-LSP's margin for joint decisions; one robot keeps LSA-LSP's (none)."""
+        return LSA_LSP_COMMIT_MARGIN if robots == 1 else self.commit_margin
+
     def _choose(
         self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
     ) -> np.ndarray:
@@ -157,7 +161,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             # One robot: MR-LSP is LSP (ref): LSA-LSP's rule and default commitment on
             # the exact LSP costs; MR-LSP's own margin is for its joint decisions.
             self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
-            return self._lsp_choose(step, committed, LSA_LSP_COMMIT_MARGIN)
+            return self._lsp_choose(step, committed, self._commit_margin(1))
         first = [int(c) for c in dict.fromkeys(committed.tolist()) if c >= 0]
         ranked = interleave_top(step.cost, step.cost.shape[1])
         picked = np.array(

@@ -281,10 +281,14 @@ def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
 
 
 def test_one_robot_mrlsp_ignores_its_joint_margin_and_decides_as_lsa_lsp():
+    # With few subgoals kept, a committed subgoal forced into the kept set would change
+    # the search; MR-LSP's margin is for joint decisions only, so nothing is forced in.
     estimator = ConstantEstimator(prob=0.3, success=5.0, exploration=15.0)
-    for seed in (1000, 1002):
+    for seed in range(1000, 1010):
         mrlsp, _, _ = _run(
-            MRLSPAgent(estimator=estimator, samples=100, commit_margin=40.0), 1, seed
+            MRLSPAgent(estimator=estimator, samples=100, commit_margin=40.0, max_subgoals=2),
+            1,
+            seed,
         )
-        lsa, _, _ = _run(LSALSPAgent(estimator=estimator), 1, seed)
-        assert mrlsp == lsa
+        lsa, _, _ = _run(LSALSPAgent(estimator=estimator, max_subgoals=2), 1, seed)
+        assert mrlsp == lsa, seed
