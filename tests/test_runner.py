@@ -89,23 +89,8 @@ class SlowGreedyAgent(GreedyAgent):
         return super().act(observations)
 
 
-class BlockedGreedyAgent(GreedyAgent):
-    """Greedy on seed 2000; on every other seed it blocks until its process is stopped.
-
-    The handshake of the interrupt tests: the run cannot finish before the test's signal
-    arrives, however busy the machine, and some episodes (seed 2000 and every ``stay``
-    episode) finish first so that the test can wait for a record.
-    """
-
-    def reset(self, task, world=None, seed=None):
-        while seed != 2000:
-            time.sleep(0.05)
-        super().reset(task, world, seed)
-
-
 PLANNERS = {"greedy": GreedyAgent, "stay": StayAgent, "flaky": FlakyAgent}
 SLOW_PLANNERS = {**PLANNERS, "greedy": SlowGreedyAgent}
-BLOCKED_PLANNERS = {**PLANNERS, "greedy": BlockedGreedyAgent}
 KILLED_RUN = """
 import sys
 from benchmarks import run as bench
@@ -115,8 +100,8 @@ bench.run_benchmark(settings(sys.argv[1]), planners=SLOW_PLANNERS)
 INTERRUPTED_CLI = """
 import sys
 from benchmarks import run as bench
-from tests.test_runner import BLOCKED_PLANNERS
-raise SystemExit(bench.main(sys.argv[1:], planners=BLOCKED_PLANNERS))
+from tests.test_runner import SLOW_PLANNERS
+raise SystemExit(bench.main(sys.argv[1:], planners=SLOW_PLANNERS))
 """
 
 
