@@ -89,8 +89,24 @@ class SlowGreedyAgent(GreedyAgent):
         return super().act(observations)
 
 
+class GatedGreedyAgent(SlowGreedyAgent):
+    """Slow greedy that waits at reset, except on seed 2000, until a gate file exists.
+
+    The interrupt tests' handshake: ``MRLSP_TEST_GATE`` names the file, which the test
+    creates only after it has sent its signal, so the run cannot finish first however
+    busy the machine is; once the gate opens the workers' episodes end as usual.
+    """
+
+    def reset(self, task, world=None, seed=None):
+        gate = os.environ.get("MRLSP_TEST_GATE")
+        while gate and seed != 2000 and not os.path.exists(gate):
+            time.sleep(0.02)
+        super().reset(task, world, seed)
+
+
 PLANNERS = {"greedy": GreedyAgent, "stay": StayAgent, "flaky": FlakyAgent}
 SLOW_PLANNERS = {**PLANNERS, "greedy": SlowGreedyAgent}
+GATED_PLANNERS = {**PLANNERS, "greedy": GatedGreedyAgent}
 KILLED_RUN = """
 import sys
 from benchmarks import run as bench
@@ -100,8 +116,8 @@ bench.run_benchmark(settings(sys.argv[1]), planners=SLOW_PLANNERS)
 INTERRUPTED_CLI = """
 import sys
 from benchmarks import run as bench
-from tests.test_runner import SLOW_PLANNERS
-raise SystemExit(bench.main(sys.argv[1:], planners=SLOW_PLANNERS))
+from tests.test_runner import GATED_PLANNERS
+raise SystemExit(bench.main(sys.argv[1:], planners=GATED_PLANNERS))
 """
 
 
@@ -221,10 +237,11 @@ def interrupt_and_resume(tmp_path, backend):
     argv = ["--worlds", "office", "maze", "--planners", "greedy", "stay", "--robots", "1", "2"]
     argv += ["--seeds", "2000-2002", "--workers", "2", "--out", str(interrupted), "--small"]
     argv += ["--max-cycles", "40", "--no-progress", "--backend", backend]
+    gate = tmp_path / "gate"
     proc = subprocess.Popen(
         [sys.executable, "-c", INTERRUPTED_CLI, *argv],
         cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        env={**os.environ, "PYTHONPATH": str(ROOT), "MRLSP_TEST_GATE": str(gate)},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -236,6 +253,8 @@ def interrupt_and_resume(tmp_path, backend):
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.02)
         proc.send_signal(signal.SIGINT)
+        time.sleep(0.5)
+        gate.touch()  # the held workers may go on now: the signal has been sent
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
