@@ -114,7 +114,10 @@ from tests.test_runner import SLOW_PLANNERS, settings
 bench.run_benchmark(settings(sys.argv[1]), planners=SLOW_PLANNERS)
 """
 INTERRUPTED_CLI = """
-import sys
+import signal, sys
+# A test run in the background of a non-interactive shell (as CI may be) inherits SIGINT
+# ignored, and Python then installs no Ctrl-C handler: restore it, as a terminal has it.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from benchmarks import run as bench
 from tests.test_runner import GATED_PLANNERS
 raise SystemExit(bench.main(sys.argv[1:], planners=GATED_PLANNERS))
