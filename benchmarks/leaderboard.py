@@ -409,6 +409,51 @@ def md_table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
     return lines
 
 
+def terminal_table(
+    records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | None = None
+) -> str:
+    """A compact plain-text table of every cell, for the terminal.
+
+    Per world, one row per planner and one column per team size:
+    ``successes/episodes  mean / median [m]  ratio to known map``, where the costs and
+    the ratio count every episode (a failure at its elapsed cost, as in the headline
+    tables of ``LEADERBOARD.md``).
+    """
+    cells = cell_stats(records, config)
+    seeds = {w: {int(r["seed"]) for r in records if r["world"] == w} for w, _, _ in cells}
+    blocks = []
+    for world in sorted({w for w, _, _ in cells}):
+        planners = sorted({p for w, p, _ in cells if w == world})
+        robots = sorted({r for w, _, r in cells if w == world})
+        rows = [["planner", *(robots_label(r) for r in robots)]]
+        for planner in planners:
+            row = [planner]
+            for r in robots:
+                c = cells.get((world, planner, r))
+                row.append(
+                    MISSING
+                    if c is None
+                    else f"{c.successes}/{c.episodes}  {fmt(c.mean_all_m, 1)} /"
+                    f" {fmt(c.median_all_m, 1)}  {fmt(c.ratio_all_to_known, 2)}"
+                    + ("" if math.isnan(c.ratio_all_to_known) else "x")
+                    + (f"  {c.errors} errors" if c.errors else "")
+                )
+            rows.append(row)
+        widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
+        lines = [
+            f"{world}, {len(seeds[world])} seeds: successes/episodes, mean / median cost [m]"
+            " and ratio to known map, every episode counted (a failure at its elapsed cost)"
+        ]
+        for row in rows:
+            cols = [
+                row[0].ljust(widths[0]),
+                *(v.rjust(w) for v, w in zip(row[1:], widths[1:], strict=True)),
+            ]
+            lines.append("  ".join(cols).rstrip())
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
 MAZE_PAPER_NOTE = (
     "Note: the paper's maze known-map mean (130.55 cells) is inconsistent with the"
     " reference maze generator's maps: their midpoint-to-goal path averages about 75 cells"

@@ -14,9 +14,12 @@ results (world sizes, step limit, env settings); a run whose settings differ fro
 stored ones stops with an error instead of mixing results. When the episodes are done,
 :mod:`benchmarks.leaderboard` writes ``LEADERBOARD.md``, ``leaderboard.csv``,
 ``paired.csv``, the scatter plots, ``TIMING.md`` and ``run_info.json`` (command,
-commit, machine). ``--quick`` is a preset that finishes in a few minutes on two cores
-(small worlds, ten seeds); ``--video WORLD PLANNER ROBOTS SEED`` records one episode's
-video instead of running the leaderboard.
+commit, machine), and the command prints a compact table (success, mean and median cost
+counting every episode, ratio to known map). ``--quick`` is a preset that finishes in a
+few minutes on two cores: the full-size worlds, every planner, 1-3 robots, on the first
+test seeds (``QUICK_SEEDS``), into ``benchmarks/results/leaderboard_quick``. ``--small``
+plays the small test-size worlds (for tests). ``--video WORLD PLANNER ROBOTS SEED``
+records one episode's video instead of running the leaderboard.
 
 ``--backend ray`` runs the episodes as Ray tasks instead of local worker processes
 (``pip install -e ".[ray]"``): on a new local Ray instance, or on a cluster with
@@ -63,8 +66,11 @@ WORLDS: dict[str, Any] = {"office": office_v0, "maze": maze_v0}
 SMALL_ENV_KWARGS: dict[str, dict[str, Any]] = {"office": {}, "maze": {"goal_radius_steps": 1.0}}
 DEFAULT_OUT = RESULTS_DIR / "leaderboard"
 DEFAULT_SMALL_OUT = RESULTS_DIR / "leaderboard_small"
+DEFAULT_QUICK_OUT = RESULTS_DIR / "leaderboard_quick"
 TEST_SEEDS = "2000-2099"
-QUICK_SEEDS = "2000-2009"
+#: Seeds of ``--quick``: the first test seeds, as many as fit in about 5 minutes on two
+#: cores with every planner at full size (the README gives the measured time).
+QUICK_SEEDS = "2000-2001"
 RESULTS_FILE = "results.jsonl"
 CONFIG_FILE = "config.json"
 #: Version of the results format; part of ``config.json``.
@@ -105,14 +111,15 @@ class Settings:
     """Ray address with ``--backend ray``: ``auto`` or ``ray://HOST:10001`` for a
     cluster; by default a new local Ray instance of ``--workers`` CPUs."""
     out: Path | None = None
-    """Results folder; ``benchmarks/results/leaderboard`` (``leaderboard_small`` with
-    ``--small``) by default."""
+    """Results folder; ``benchmarks/results/leaderboard`` by default
+    (``leaderboard_small`` with ``--small``, ``leaderboard_quick`` with ``--quick``)."""
     max_cycles: int | None = None
     """Step limit of every episode; the env's default (2500) when not given."""
     small: bool = False
-    """Play the small test-size worlds (fast; for tests and quick runs)."""
+    """Play the small test-size worlds (fast; for tests)."""
     quick: bool = False
-    """Preset that finishes in minutes: small worlds and seeds 2000-2009 unless given."""
+    """Preset that finishes in minutes: full-size worlds on the first test seeds
+    (``QUICK_SEEDS``) unless ``--seeds`` is given; with ``--small``, the small worlds."""
     video: tuple[str, str, int, int] | None = None
     """Record one episode's video instead: ``WORLD PLANNER ROBOTS SEED``."""
     progress: bool = True
@@ -121,14 +128,16 @@ class Settings:
     @property
     def small_worlds(self) -> bool:
         """Whether the run plays the small worlds."""
-        return self.small or self.quick
+        return self.small
 
     @property
     def out_dir(self) -> Path:
         """The results folder."""
         if self.out is not None:
             return Path(self.out)
-        return DEFAULT_SMALL_OUT if self.small_worlds else DEFAULT_OUT
+        if self.small_worlds:
+            return DEFAULT_SMALL_OUT
+        return DEFAULT_QUICK_OUT if self.quick else DEFAULT_OUT
 
 
 @dataclass(frozen=True)
@@ -712,14 +721,27 @@ def main(
         if settings.video is not None:
             run_video(settings, planners)
         else:
+            started = time.monotonic()
             out = run_benchmark(settings, planners, command=command)
-            sys.stdout.write((out / "LEADERBOARD.md").read_text(encoding="utf-8"))
+            sys.stdout.write(summary_text(out, time.monotonic() - started))
     except (ValueError, RuntimeError) as err:
         build_parser().exit(2, f"mrlsp-bench: error: {err}\n")
     except KeyboardInterrupt:
         sys.stderr.write(interrupted_message(settings.out_dir))
         return 130
     return 0
+
+
+def summary_text(out: Path, wall_s: float) -> str:
+    """What the command prints after a run: the compact table and where the rest is."""
+    from benchmarks import leaderboard
+
+    config = json.loads((out / CONFIG_FILE).read_text(encoding="utf-8"))
+    table = leaderboard.terminal_table(load_results(out / RESULTS_FILE), config)
+    return (
+        f"{table}\n\nThis command: {wall_s:.0f} s. Full tables, paired tests and plots:"
+        f" {out / 'LEADERBOARD.md'}\n"
+    )
 
 
 def interrupted_message(out: Path) -> str:

@@ -49,6 +49,20 @@ def test_every_episode_statistics():
     assert a.ratio_to_known == pytest.approx(34 / 30)
 
 
+def test_terminal_table_counts_every_episode():
+    table = leaderboard.terminal_table(RECORDS + [_record("a", 0, 11.0, robots=1)])
+    lines = table.splitlines()
+    assert lines[0].startswith("office, 3 seeds:")
+    assert lines[1].split() == ["planner", "1", "robot", "2", "robots"]
+    row = {line.split()[0]: line for line in lines[2:]}
+    # "a", 2 robots: 2 of 3, mean (12 + 22 + 50) / 3 = 28.0, median 22.0, 84 / 60 = 1.40x.
+    assert row["a"].endswith("2/3  28.0 / 22.0  1.40x")
+    # "a", 1 robot: no known-map episode with 1 robot, so no ratio.
+    assert "1/1  11.0 / 11.0  —" in row["a"]
+    assert row["b"].split()[-5:] == ["3/3", "28.0", "/", "30.0", "1.40x"]
+    assert row["known_map"].endswith("3/3  20.0 / 20.0  1.00x")
+
+
 def test_paired_differences_counting_every_episode():
     every = leaderboard.paired_diffs(RECORDS, every_episode=True)
     ab = next(d for d in every if (d.a, d.b) == ("a", "b"))

@@ -354,10 +354,12 @@ def test_cli_errors_are_usage_errors(tmp_path, capsys):
 
 def test_cli_settings():
     s = bench.parse_settings(["--quick", "--robots", "2", "--no-progress", "--max-cycles", "9"])
-    assert s.small_worlds and s.seeds == bench.QUICK_SEEDS and s.robots == (2,)
+    assert not s.small_worlds and s.seeds == bench.QUICK_SEEDS and s.robots == (2,)
     assert not s.progress and s.max_cycles == 9
     assert (s.backend, s.address) == ("local", None)
-    assert s.out_dir == bench.DEFAULT_SMALL_OUT
+    assert s.out_dir == bench.DEFAULT_QUICK_OUT
+    small = bench.parse_settings(["--quick", "--small"])
+    assert small.small_worlds and small.out_dir == bench.DEFAULT_SMALL_OUT
     assert bench.parse_settings([]).out_dir == bench.DEFAULT_OUT
     assert bench.parse_settings([]).seeds == bench.TEST_SEEDS
     assert "Team sizes." in bench.build_parser().format_help()

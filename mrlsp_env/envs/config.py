@@ -47,9 +47,9 @@ class NavConfig:
         camera_width_px: Panorama width [pixels]; columns span the full circle of world
             bearings, column ``j`` looking along ``2 pi (j + 0.5) / width``.
         camera_threads: Threads that render the robots' panoramas; results do not
-            depend on it. With 2, a helper thread polls briefly after each render to
-            pick up the next one fast; use 1 when several envs run in parallel
-            processes (vectorised RL) so they do not compete for cores.
+            depend on it. With 2, a helper thread draws part of each render and
+            blocks (using no CPU) between renders; use 1 when several envs run in
+            parallel processes (vectorised RL), where each process has a core anyway.
         shaping_coef: Weight of the optional potential-based shaping term (0: off).
     """
 

@@ -31,19 +31,18 @@
 //!
 //! Threads: [`Camera::render_into`] cuts the images into pieces of `CHUNK` (32) columns;
 //! the calling thread draws them from the front, helper threads from the back, until
-//! they meet. The helpers are started on first use and kept between renders, because on
-//! this project's virtual machines starting a thread (or waking a blocked one) costs
-//! tens of microseconds, about a third of a panorama, and a woken thread tends to be run
-//! on the caller's core; so a helper spins briefly after each render, then naps in
-//! short sleeps (waking on its own core), and blocks only after `HELPER_NAP_WINDOW`
-//! without work. A helper that is late just draws fewer pieces. Every pixel is computed
-//! the same way whichever thread draws it, so the images do not depend on the threads.
+//! they meet. The helpers are started on first use and kept between renders (starting a
+//! thread costs about as much as drawing a panorama); between renders each one blocks on
+//! its inbox, so an idle camera uses no CPU. Waking a blocked helper takes tens of
+//! microseconds on a virtual machine, so a helper may start late; a helper that is late
+//! just draws fewer pieces, and the calling thread never waits for one that has not
+//! started. Every pixel is computed the same way whichever thread draws it, so the
+//! images do not depend on the threads.
 //! In a forked child the helpers are gone and the caller draws everything.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::mpsc::{self, TryRecvError};
+use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
-use std::time::{Duration, Instant};
 
 use crate::error::CoreError;
 use crate::grid::Shape;
@@ -63,12 +62,6 @@ pub const MAX_WIDTH: usize = 16384;
 pub const MAX_THREADS: usize = 64;
 /// Columns per piece of work when several threads draw.
 const CHUNK: usize = 32;
-/// How long a helper thread spins for the next render before it naps.
-const HELPER_SPIN: Duration = Duration::from_micros(50);
-/// A helper's nap between looks at its inbox.
-const HELPER_NAP: Duration = Duration::from_micros(20);
-/// How long a helper naps before it blocks until the next render.
-const HELPER_NAP_WINDOW: Duration = Duration::from_millis(50);
 
 /// Factor that darkens a colour seen `distance_m` metres away: `0.3 + 0.7 exp(-d / 25)`.
 #[inline]
@@ -320,37 +313,10 @@ impl Task {
 
 /// A helper thread: draw the tasks that arrive, until the camera is dropped.
 ///
-/// Between tasks it spins for [`HELPER_SPIN`], then naps in short sleeps for up to
-/// [`HELPER_NAP_WINDOW`], and only then blocks on its inbox. Napping instead of
-/// blocking matters on virtual machines: waking a blocked thread can take longer than
-/// drawing a panorama, and the scheduler tends to run the woken helper on the caller's
-/// own core, pre-empting it. A napping helper wakes on its own core and finds the task.
+/// It blocks on its inbox between tasks (no spinning, no polling).
 fn helper_loop(inbox: mpsc::Receiver<Arc<Task>>) {
-    let mut idle_since = Instant::now();
-    loop {
-        match inbox.try_recv() {
-            Ok(task) => {
-                task.help();
-                idle_since = Instant::now();
-            }
-            Err(TryRecvError::Disconnected) => return,
-            Err(TryRecvError::Empty) => {
-                let idle = idle_since.elapsed();
-                if idle < HELPER_SPIN {
-                    std::hint::spin_loop();
-                } else if idle < HELPER_NAP_WINDOW {
-                    std::thread::sleep(HELPER_NAP);
-                } else {
-                    match inbox.recv() {
-                        Ok(task) => {
-                            task.help();
-                            idle_since = Instant::now();
-                        }
-                        Err(_) => return,
-                    }
-                }
-            }
-        }
+    while let Ok(task) = inbox.recv() {
+        task.help();
     }
 }
 
