@@ -48,9 +48,8 @@ from mrlsp_env.maps.__main__ import parse_seeds
 log = logging.getLogger("benchmarks.full")
 
 SUMMARY = bench.RESULTS_DIR / "LEADERBOARD.md"
-#: The cells a planner is limited to by default (``Settings.only``): the paper runs
-#: MR-LSP with 100,000 samples only in the office with 3 robots.
-PAPER_ONLY: tuple[tuple[str, str, int], ...] = (("mrlsp_100k", "office", 3),)
+#: The cells a planner is limited to by default (``Settings.only``).
+PAPER_ONLY = bench.PAPER_ONLY
 VIDEOS = "videos"
 GALLERY = "GALLERY.md"
 

@@ -71,6 +71,10 @@ TEST_SEEDS = "2000-2099"
 #: Seeds of ``--quick``: the first test seeds, as many as fit in about 5 minutes on two
 #: cores with every planner at full size (the README gives the measured time).
 QUICK_SEEDS = "2000-2001"
+#: The cells a planner is limited to by default in ``--quick`` and ``benchmarks.full``
+#: (``Settings.only``): the paper runs MR-LSP with 100,000 samples only in the office
+#: with 3 robots.
+PAPER_ONLY: tuple[tuple[str, str, int], ...] = (("mrlsp_100k", "office", 3),)
 RESULTS_FILE = "results.jsonl"
 CONFIG_FILE = "config.json"
 #: Version of the results format; part of ``config.json``.
@@ -119,7 +123,8 @@ class Settings:
     """Play the small test-size worlds (fast; for tests)."""
     quick: bool = False
     """Preset that finishes in minutes: full-size worlds on the first test seeds
-    (``QUICK_SEEDS``) unless ``--seeds`` is given; with ``--small``, the small worlds."""
+    (``QUICK_SEEDS``) unless ``--seeds`` is given, and ``mrlsp_100k`` only in the office
+    with 3 robots unless ``--only`` is given; with ``--small``, the small worlds."""
     video: tuple[str, str, int, int] | None = None
     """Record one episode's video instead: ``WORLD PLANNER ROBOTS SEED``."""
     progress: bool = True
@@ -687,6 +692,20 @@ def parse_settings(argv: Sequence[str] | None = None) -> Settings:
     )
 
 
+def quick_defaults(
+    settings: Settings, planners: Mapping[str, PlannerFactory] | None = None
+) -> Settings:
+    """``settings`` with ``--quick``'s default cells.
+
+    That is :data:`PAPER_ONLY` (of the planners that exist) unless ``--only`` was given;
+    other settings are returned unchanged.
+    """
+    if not settings.quick or settings.only:
+        return settings
+    known = registered_planners() if planners is None else planners
+    return dataclasses.replace(settings, only=tuple(c for c in PAPER_ONLY if c[0] in known))
+
+
 def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None = None) -> Path:
     """Record the episode named by ``settings.video`` to ``OUT/videos/``."""
     if settings.video is None:
@@ -713,7 +732,7 @@ def main(
         planners: Name -> planner factory; ``agents.registry.PLANNERS`` by default.
     """
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    settings = parse_settings(argv)
+    settings = quick_defaults(parse_settings(argv), planners)
     command = "python -m benchmarks.run" + "".join(
         f" {a}" for a in (sys.argv[1:] if argv is None else argv)
     )

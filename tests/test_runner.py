@@ -360,6 +360,14 @@ def test_cli_settings():
     assert s.out_dir == bench.DEFAULT_QUICK_OUT
     small = bench.parse_settings(["--quick", "--small"])
     assert small.small_worlds and small.out_dir == bench.DEFAULT_SMALL_OUT
+    # --quick limits mrlsp_100k to the paper's cell, unless --only says otherwise.
+    known = {"mrlsp_100k": None, "greedy": None}
+    assert bench.quick_defaults(s, known).only == (("mrlsp_100k", "office", 3),)
+    assert bench.quick_defaults(s, {"greedy": None}).only == ()
+    only = bench.parse_settings(["--quick", "--only", "greedy", "maze", "1"])
+    assert bench.quick_defaults(only, known).only == (("greedy", "maze", 1),)
+    plain = bench.parse_settings([])
+    assert bench.quick_defaults(plain, known) == plain
     assert bench.parse_settings([]).out_dir == bench.DEFAULT_OUT
     assert bench.parse_settings([]).seeds == bench.TEST_SEEDS
     assert "Team sizes." in bench.build_parser().format_help()
