@@ -98,26 +98,39 @@ def _estimator(source: str | os.PathLike[str]) -> Any:
 
 
 class SubgoalPropertyCache:
-    """``P_S``, ``R_S``, ``R_E`` of frontiers by id, each evaluated once, batched per step.
+    """``P_S``, ``R_S``, ``R_E`` of frontiers by id, evaluated once, batched per step.
 
     Args:
         estimator: A :class:`~agents.learning.estimator.SubgoalEstimator` (or anything with
             its ``estimate(images, positions)``).
         image_shape: ``(height, width)`` of the stored-resolution images fed to it.
+        reestimate_ratio: Evaluate a frontier again when the nearest robot is closer to it
+            than this fraction of its distance at the last evaluation (a nearer view);
+            ``None``: never (the reference evaluates each frontier once).
 
     Attributes:
-        evaluated: Frontiers evaluated so far.
+        evaluated: Frontier evaluations so far (re-evaluations included).
+        reestimated: Re-evaluations of unchanged frontiers from a nearer view.
         inherited: Merged frontiers that took a parent's properties.
         inference_s: Seconds spent in the network (and input preparation).
         inference_steps: Steps that evaluated at least one frontier.
     """
 
-    def __init__(self, estimator: Any, image_shape: tuple[int, int] = IMAGE_SHAPE) -> None:
+    def __init__(
+        self,
+        estimator: Any,
+        image_shape: tuple[int, int] = IMAGE_SHAPE,
+        reestimate_ratio: float | None = None,
+    ) -> None:
         """Start empty."""
         self.estimator = estimator
         self.image_shape = image_shape
+        self.reestimate_ratio = reestimate_ratio
         self._props: dict[int, tuple[float, float, float]] = {}
+        #: Frontier id -> nearest robot's distance when it was last evaluated [cells].
+        self._seen_from: dict[int, float] = {}
         self.evaluated = 0
+        self.reestimated = 0
         self.inherited = 0
         self.inference_s = 0.0
         self.inference_steps = 0
@@ -136,7 +149,18 @@ class SubgoalPropertyCache:
                 properties of the one with the highest ``P_S`` if that exceeds its own.
         """
         frontiers = problem.frontiers
+        nearest = problem.to_frontier.min(axis=0) if len(frontiers) else np.zeros(0)
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
+        again = []
+        if self.reestimate_ratio is not None:
+            again = [
+                k
+                for k, f in enumerate(frontiers)
+                if int(f.id) in self._props
+                and nearest[k] < self.reestimate_ratio * self._seen_from[int(f.id)]
+            ]
+        repeat = set(again)
+        new = sorted(new + again)
         if new:
             started = time.perf_counter()
             view = problem.view
@@ -160,6 +184,10 @@ class SubgoalPropertyCache:
             for j, k in enumerate(order):
                 fid = int(frontiers[k].id)
                 own = (float(prob[j]), float(success[j]), float(exploration[j]))
+                self._seen_from[fid] = float(nearest[k])
+                if k in repeat:
+                    self._props[fid] = own  # the same frontier, seen from nearer
+                    continue
                 known = [
                     self._props[p] for p, _ in (parents or {}).get(fid, ()) if p in self._props
                 ]
@@ -170,6 +198,7 @@ class SubgoalPropertyCache:
                         self.inherited += 1
                 self._props[fid] = own
             self.evaluated += len(order)
+            self.reestimated += len(repeat)
             self.inference_steps += 1
             self.inference_s += time.perf_counter() - started
         values = np.array([self._props[int(f.id)] for f in frontiers], dtype=np.float64)
@@ -229,6 +258,9 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
             (``2 * task.step_cells``); ``0``: none (the reference).
         watchdog_window: Steps of unchanged map after which a return to a cell freezes
             the targets (:class:`~agents.commitment.LimitCycleWatchdog`); ``None``: off.
+        reestimate_ratio: Evaluate an unchanged frontier again from a robot nearer than
+            this fraction of the distance it was evaluated from
+            (:class:`SubgoalPropertyCache`); ``None``: once (the reference).
 
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
@@ -257,6 +289,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         lineage: bool = True,
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
+        reestimate_ratio: float | None = None,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
         for name, flag in (("correct_low_prob", correct_low_prob), ("lineage", lineage)):
@@ -281,6 +314,14 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
                 )
         if watchdog_window is not None:
             LimitCycleWatchdog(watchdog_window)  # checks it
+        if reestimate_ratio is not None and (
+            isinstance(reestimate_ratio, bool)
+            or not isinstance(reestimate_ratio, int | float)
+            or not 0 < reestimate_ratio < 1
+        ):
+            raise ValueError(
+                f"reestimate_ratio must be None or a number in (0, 1), got {reestimate_ratio!r}"
+            )
         super().__init__(self._assign, inflation_radius_cells)
         self.weights = weights
         self.max_subgoals = max_subgoals
@@ -291,6 +332,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         self.lineage = lineage
         self.min_exploration_cost = min_exploration_cost
         self.watchdog_window = watchdog_window
+        self.reestimate_ratio = None if reestimate_ratio is None else float(reestimate_ratio)
         self._estimator = estimator
         self._cache: SubgoalPropertyCache | None = None
         self._commit = Commitments()
@@ -327,7 +369,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
                 )
             estimator = _estimator(source)
         super().reset(task, None, seed)
-        self._cache = SubgoalPropertyCache(estimator)
+        self._cache = SubgoalPropertyCache(estimator, reestimate_ratio=self.reestimate_ratio)
         self._commit = Commitments()
         self._watchdog = (
             None if self.watchdog_window is None else LimitCycleWatchdog(self.watchdog_window)
@@ -355,6 +397,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         return {
             "subgoals_evaluated": cache.evaluated,
             "subgoals_inherited": cache.inherited,
+            "subgoals_reestimated": cache.reestimated,
             "inference_steps": cache.inference_steps,
             "inference_ms_per_step": 1e3 * cache.inference_s / steps,
             "decisions": self._decisions,

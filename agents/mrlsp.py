@@ -97,7 +97,8 @@ class MRLSPAgent(LearnedFrontierAgent):
         lineage: Follow frontiers through merges and splits.
         min_exploration_cost: Floor on ``R_E`` [cells] (``None``: two moves).
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
-            These five are :class:`~agents.lsa_lsp.LearnedFrontierAgent`'s.
+        reestimate_ratio: Re-evaluate a frontier from a nearer view (``None``: never).
+            These are :class:`~agents.lsa_lsp.LearnedFrontierAgent`'s.
 
     Attributes:
         last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
@@ -124,6 +125,7 @@ class MRLSPAgent(LearnedFrontierAgent):
         lineage: bool = True,
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
+        reestimate_ratio: float | None = None,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights."""
         super().__init__(
@@ -138,6 +140,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             lineage=lineage,
             min_exploration_cost=min_exploration_cost,
             watchdog_window=watchdog_window,
+            reestimate_ratio=reestimate_ratio,
         )
         for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

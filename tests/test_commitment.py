@@ -118,6 +118,22 @@ def test_a_merge_keeps_the_best_parent_a_continuation_takes_the_new_estimate():
     assert props.prob_feasible.tolist() == [0.11]
 
 
+def test_a_frontier_is_evaluated_again_from_a_nearer_view_only_when_asked():
+    import dataclasses
+
+    hall = row(0, 10, 0, 9)
+    far = _problem([hall])  # the robot is 10 cells away
+    near = dataclasses.replace(far, to_frontier=np.full((1, 1), 4.0))
+    # Once (the reference): the first estimate stays however near the robot comes.
+    once = SubgoalPropertyCache(ScriptedEstimator([0.05]))
+    assert [once.props(p).prob_feasible.tolist() for p in (far, near)] == [[0.05], [0.05]]
+    # Ratio 0.5: 4 < 0.5 * 10, so the nearer view replaces the estimate; not again at 4.
+    again = SubgoalPropertyCache(ScriptedEstimator([0.05, 0.9]), reestimate_ratio=0.5)
+    got = [again.props(p).prob_feasible.tolist() for p in (far, near, near)]
+    assert got == [[0.05], [0.9], [0.9]]
+    assert (again.evaluated, again.reestimated) == (2, 1)
+
+
 # ---- decision rules ------------------------------------------------------------------
 
 
@@ -260,6 +276,9 @@ def test_bad_commitment_settings():
         LSALSPAgent(lineage=1)
     with pytest.raises(ValueError, match="window"):
         LSALSPAgent(watchdog_window=0)
+    for bad in (0, 1.0, True, float("nan")):
+        with pytest.raises(ValueError, match="reestimate_ratio"):
+            MRLSPAgent(reestimate_ratio=bad)
 
 
 def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
