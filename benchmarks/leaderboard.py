@@ -441,7 +441,8 @@ def terminal_table(
             rows.append(row)
         widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
         lines = [
-            f"{world}, {len(seeds[world])} seeds: successes/episodes, mean / median cost [m]"
+            f"{world}, {len(seeds[world])} seed{'s' if len(seeds[world]) != 1 else ''}:"
+            " successes/episodes, mean / median cost [m]"
             " and ratio to known map, every episode counted (a failure at its elapsed cost)"
         ]
         for row in rows:

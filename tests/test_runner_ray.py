@@ -109,6 +109,9 @@ def test_cli_on_ray(tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stderr
-    assert "# Leaderboard" in result.stdout
+    # The compact table: one maze row for the known-map planner, 1 of 1 reached the goal.
+    assert result.stdout.startswith("maze, 1 seed:")
+    assert any(line.split()[:2] == ["known_map", "1/1"] for line in result.stdout.splitlines())
+    assert str(tmp_path / "LEADERBOARD.md") in result.stdout
     (record,) = records(tmp_path)
     assert record["success"] and record["error"] is None
