@@ -107,6 +107,7 @@ class SubgoalPropertyCache:
         reestimate_ratio: Evaluate a frontier again when the nearest robot is closer to it
             than this fraction of its distance at the last evaluation (a nearer view);
             ``None``: never (the reference evaluates each frontier once).
+        p_logit_bias: Added to the network's ``P_S`` logit (a recalibration; 0: none).
 
     Attributes:
         evaluated: Frontier evaluations so far (re-evaluations included).
@@ -121,9 +122,11 @@ class SubgoalPropertyCache:
         estimator: Any,
         image_shape: tuple[int, int] = IMAGE_SHAPE,
         reestimate_ratio: float | None = None,
+        p_logit_bias: float = 0.0,
     ) -> None:
         """Start empty."""
         self.estimator = estimator
+        self.p_logit_bias = p_logit_bias
         self.image_shape = image_shape
         self.reestimate_ratio = reestimate_ratio
         self._props: dict[int, tuple[float, float, float]] = {}
@@ -181,6 +184,10 @@ class SubgoalPropertyCache:
             prob, success, exploration = self.estimator.estimate(
                 np.concatenate(images), np.concatenate(positions)
             )
+            if self.p_logit_bias:
+                with np.errstate(divide="ignore"):
+                    logit = np.log(prob) - np.log1p(-prob)
+                prob = 1.0 / (1.0 + np.exp(-(logit + self.p_logit_bias)))
             for j, k in enumerate(order):
                 fid = int(frontiers[k].id)
                 own = (float(prob[j]), float(success[j]), float(exploration[j]))
@@ -261,6 +268,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         reestimate_ratio: Evaluate an unchanged frontier again from a robot nearer than
             this fraction of the distance it was evaluated from
             (:class:`SubgoalPropertyCache`); ``None``: once (the reference).
+        p_logit_bias: Added to the network's ``P_S`` logit before planning (0: none).
 
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
@@ -290,6 +298,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
+        p_logit_bias: float = 0.0,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
         for name, flag in (("correct_low_prob", correct_low_prob), ("lineage", lineage)):
@@ -322,6 +331,12 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
             raise ValueError(
                 f"reestimate_ratio must be None or a number in (0, 1), got {reestimate_ratio!r}"
             )
+        if (
+            isinstance(p_logit_bias, bool)
+            or not isinstance(p_logit_bias, int | float)
+            or not np.isfinite(p_logit_bias)
+        ):
+            raise ValueError(f"p_logit_bias must be a finite number, got {p_logit_bias!r}")
         super().__init__(self._assign, inflation_radius_cells)
         self.weights = weights
         self.max_subgoals = max_subgoals
@@ -333,6 +348,7 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
         self.min_exploration_cost = min_exploration_cost
         self.watchdog_window = watchdog_window
         self.reestimate_ratio = None if reestimate_ratio is None else float(reestimate_ratio)
+        self.p_logit_bias = float(p_logit_bias)
         self._estimator = estimator
         self._cache: SubgoalPropertyCache | None = None
         self._commit = Commitments()
@@ -369,7 +385,9 @@ class LearnedFrontierAgent(FrontierAgent, abc.ABC):
                 )
             estimator = _estimator(source)
         super().reset(task, None, seed)
-        self._cache = SubgoalPropertyCache(estimator, reestimate_ratio=self.reestimate_ratio)
+        self._cache = SubgoalPropertyCache(
+            estimator, reestimate_ratio=self.reestimate_ratio, p_logit_bias=self.p_logit_bias
+        )
         self._commit = Commitments()
         self._watchdog = (
             None if self.watchdog_window is None else LimitCycleWatchdog(self.watchdog_window)

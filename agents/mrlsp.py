@@ -98,6 +98,7 @@ class MRLSPAgent(LearnedFrontierAgent):
         min_exploration_cost: Floor on ``R_E`` [cells] (``None``: two moves).
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
         reestimate_ratio: Re-evaluate a frontier from a nearer view (``None``: never).
+        p_logit_bias: Added to the network's ``P_S`` logit (0: none).
             These are :class:`~agents.lsa_lsp.LearnedFrontierAgent`'s.
 
     Attributes:
@@ -126,6 +127,7 @@ class MRLSPAgent(LearnedFrontierAgent):
         min_exploration_cost: float | None = None,
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
+        p_logit_bias: float = 0.0,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights."""
         super().__init__(
@@ -141,6 +143,7 @@ class MRLSPAgent(LearnedFrontierAgent):
             min_exploration_cost=min_exploration_cost,
             watchdog_window=watchdog_window,
             reestimate_ratio=reestimate_ratio,
+            p_logit_bias=p_logit_bias,
         )
         for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

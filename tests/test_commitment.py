@@ -7,6 +7,7 @@ answers or a brute force.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,6 +133,14 @@ def test_a_frontier_is_evaluated_again_from_a_nearer_view_only_when_asked():
     got = [again.props(p).prob_feasible.tolist() for p in (far, near, near)]
     assert got == [[0.05], [0.9], [0.9]]
     assert (again.evaluated, again.reestimated) == (2, 1)
+
+
+def test_logit_bias_shifts_p_s_on_the_logit_scale():
+    hall, room = row(0, 10, 0, 3), row(1, 10, 6, 9)
+    cache = SubgoalPropertyCache(ScriptedEstimator([0.8, 0.5]), p_logit_bias=-math.log(4.0))
+    got = cache.props(_problem([hall, room])).prob_feasible
+    # odds 4 -> 1 and 1 -> 1/4: P 0.8 -> 0.5 and 0.5 -> 0.2.
+    np.testing.assert_allclose(got, [0.5, 0.2])
 
 
 # ---- decision rules ------------------------------------------------------------------
@@ -279,6 +288,8 @@ def test_bad_commitment_settings():
     for bad in (0, 1.0, True, float("nan")):
         with pytest.raises(ValueError, match="reestimate_ratio"):
             MRLSPAgent(reestimate_ratio=bad)
+    with pytest.raises(ValueError, match="p_logit_bias"):
+        LSALSPAgent(p_logit_bias=float("inf"))
 
 
 def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
