@@ -112,6 +112,7 @@ class RLAgent:
                 self._task.resolution_m,
                 self._task.num_headings + 1,
                 camera if self._file.observation.panorama else None,
+                self._task.step_cells,
             )
         agents = list(observations)
         processed = self._view.process(observations)
