@@ -152,18 +152,19 @@ class SubgoalPropertyCache:
                 properties of the one with the highest ``P_S`` if that exceeds its own.
         """
         frontiers = problem.frontiers
-        nearest = problem.to_frontier.min(axis=0) if len(frontiers) else np.zeros(0)
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
-        again = []
-        if self.reestimate_ratio is not None:
-            again = [
+        # Only re-evaluation needs each frontier's nearest robot distance.
+        nearest = None
+        repeat: set[int] = set()
+        if self.reestimate_ratio is not None and frontiers:
+            nearest = problem.to_frontier.min(axis=0)
+            repeat = {
                 k
                 for k, f in enumerate(frontiers)
                 if int(f.id) in self._props
                 and nearest[k] < self.reestimate_ratio * self._seen_from[int(f.id)]
-            ]
-        repeat = set(again)
-        new = sorted(new + again)
+            }
+            new = sorted([*new, *repeat])
         if new:
             started = time.perf_counter()
             view = problem.view
@@ -191,7 +192,8 @@ class SubgoalPropertyCache:
             for j, k in enumerate(order):
                 fid = int(frontiers[k].id)
                 own = (float(prob[j]), float(success[j]), float(exploration[j]))
-                self._seen_from[fid] = float(nearest[k])
+                if nearest is not None:
+                    self._seen_from[fid] = float(nearest[k])
                 if k in repeat:
                     self._props[fid] = own  # the same frontier, seen from nearer
                     continue

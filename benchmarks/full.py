@@ -48,8 +48,6 @@ from mrlsp_env.maps.__main__ import parse_seeds
 log = logging.getLogger("benchmarks.full")
 
 SUMMARY = bench.RESULTS_DIR / "LEADERBOARD.md"
-#: The cells a planner is limited to by default (``Settings.only``).
-PAPER_ONLY = bench.PAPER_ONLY
 VIDEOS = "videos"
 GALLERY = "GALLERY.md"
 
@@ -280,8 +278,7 @@ def main(
     elif args.every_cell:
         only = ()
     else:
-        known = bench.registered_planners() if planners is None else planners
-        only = tuple(cell for cell in PAPER_ONLY if cell[0] in known)
+        only = bench.paper_cells(planners)
     settings = bench.Settings(
         worlds=tuple(args.worlds),
         planners=tuple(args.planners),

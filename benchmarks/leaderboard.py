@@ -420,9 +420,9 @@ def terminal_table(
     tables of ``LEADERBOARD.md``).
     """
     cells = cell_stats(records, config)
-    seeds = {w: {int(r["seed"]) for r in records if r["world"] == w} for w, _, _ in cells}
     blocks = []
     for world in sorted({w for w, _, _ in cells}):
+        seeds = len({int(r["seed"]) for r in records if r["world"] == world})
         planners = sorted({p for w, p, _ in cells if w == world})
         robots = sorted({r for w, _, r in cells if w == world})
         rows = [["planner", *(robots_label(r) for r in robots)]]
@@ -441,7 +441,7 @@ def terminal_table(
             rows.append(row)
         widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
         lines = [
-            f"{world}, {len(seeds[world])} seed{'s' if len(seeds[world]) != 1 else ''}:"
+            f"{world}, {seeds} seed{'s' if seeds != 1 else ''}:"
             " successes/episodes, mean / median cost [m]"
             " and ratio to known map, every episode counted (a failure at its elapsed cost)"
         ]

@@ -692,18 +692,25 @@ def parse_settings(argv: Sequence[str] | None = None) -> Settings:
     )
 
 
+def paper_cells(
+    planners: Mapping[str, PlannerFactory] | None = None,
+) -> tuple[tuple[str, str, int], ...]:
+    """The cells of :data:`PAPER_ONLY` whose planner exists (registered by default)."""
+    known = registered_planners() if planners is None else planners
+    return tuple(cell for cell in PAPER_ONLY if cell[0] in known)
+
+
 def quick_defaults(
     settings: Settings, planners: Mapping[str, PlannerFactory] | None = None
 ) -> Settings:
     """``settings`` with ``--quick``'s default cells.
 
-    That is :data:`PAPER_ONLY` (of the planners that exist) unless ``--only`` was given;
-    other settings are returned unchanged.
+    That is :func:`paper_cells` unless ``--only`` was given; other settings are returned
+    unchanged.
     """
     if not settings.quick or settings.only:
         return settings
-    known = registered_planners() if planners is None else planners
-    return dataclasses.replace(settings, only=tuple(c for c in PAPER_ONLY if c[0] in known))
+    return dataclasses.replace(settings, only=paper_cells(planners))
 
 
 def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None = None) -> Path:
