@@ -127,24 +127,22 @@ def _pool_map(fn: Callable[[T], R], items: Sequence[T], workers: int) -> Iterato
             yield future.result()
         finished = True
     except KeyboardInterrupt:
-        for future in futures:
-            future.cancel()
         # Results that finished before the interrupt are kept, not run again.
         for future in futures:
-            if future not in yielded and future.done() and not future.cancelled():
-                if future.exception() is None:
-                    yielded.add(future)
-                    yield future.result()
+            if future not in yielded and future.done() and future.exception() is None:
+                yielded.add(future)
+                yield future.result()
         raise
     finally:
-        for future in futures:
-            future.cancel()
         if not finished:
             # Interrupted, closed early or failed: jobs in flight may take minutes, so
-            # stop their processes instead of waiting for them.
+            # stop their processes instead of waiting for them. The futures are not
+            # cancelled first: the pool then fails every pending one with
+            # BrokenProcessPool, where a cancelled one would make Python 3.11's pool
+            # thread raise InvalidStateError (fixed in later Pythons) and print it.
             for process in list(getattr(pool, "_processes", {}).values()):
                 process.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True)
 
 
 # ---- ray ------------------------------------------------------------------------------
