@@ -152,3 +152,58 @@ def test_tiny_end_to_end_generate_train_plan(tmp_path):
     record = run_episode(spec)
     assert record["error"] is None, record["error"]
     assert record["steps"] > 0
+
+
+def test_learned_driver_makes_dagger_data_that_trains_beside_the_optimistic_data(tmp_path):
+    import json
+
+    from agents.learning import generate, train
+    from agents.learning.checkpoint import load_checkpoint
+    from agents.learning.estimator import shipped_weights
+
+    with pytest.raises(ValueError, match="driver must be one of"):
+        generate.GenerateSettings(driver="rl")
+    with pytest.raises(ValueError, match="driver_weights is for the learned drivers"):
+        generate.GenerateSettings(driver_weights="x.pt")
+    plain = generate.GenerateSettings(world="office", small=True, max_cycles=80)
+    assert "driver" not in plain.to_json()  # older manifests still match
+    dagger = generate.GenerateSettings(world="office", small=True, max_cycles=80, driver="lsa_lsp")
+    digest = load_checkpoint(shipped_weights("office"))[1]["sha256"]
+    assert dagger.to_json()["driver_weights_sha256"] == digest
+    # On small map 1003 the optimistic planner takes 29 steps, LSA-LSP 11.
+    generate.generate(plain, [1000, 1003], tmp_path / "plain", workers=0, progress=False)
+    generate.generate(dagger, [1000, 1003], tmp_path / "dagger", workers=0, progress=False)
+    with pytest.raises(ValueError, match="other settings"):
+        generate.generate(plain, [1002], tmp_path / "dagger", workers=0, progress=False)
+    a = generate.load_shards(tmp_path / "plain")
+    b = generate.load_shards(tmp_path / "dagger")
+    assert len(b["seed"]) > 0
+    # Another planner drives: its episode (and so its samples) differ where its path does.
+    steps = {
+        name: json.loads((tmp_path / name / "manifest.json").read_text())["maps"]["1003"]["steps"]
+        for name in ("plain", "dagger")
+    }
+    assert steps == {"plain": 29, "dagger": 11}
+    assert len(a["seed"]) != len(b["seed"])
+
+    settings = train.TrainSettings(epochs=1, val_fraction=0.5)
+    meta = train.train(
+        [tmp_path / "plain", tmp_path / "dagger"], tmp_path / "both.pt", settings, progress=False
+    )
+    assert meta["split"]["train_samples"] + meta["split"]["val_samples"] == len(a["seed"]) + len(
+        b["seed"]
+    )
+    assert [f["folder"] for f in meta["data"]["folders"]] == [
+        str(tmp_path / "plain"),
+        str(tmp_path / "dagger"),
+    ]
+    assert meta["data"]["samples_total"] == len(a["seed"]) + len(b["seed"])
+    # Data of another world does not mix in.
+    maze = generate.GenerateSettings(world="maze", small=True, max_cycles=40)
+    generate.generate(maze, [1000], tmp_path / "maze", workers=0, progress=False)
+    with pytest.raises(ValueError, match="world='maze'|world"):
+        train.train([tmp_path / "plain", tmp_path / "maze"], tmp_path / "x.pt", settings, False)
+    assert not (tmp_path / "x.pt").exists()
+    assert json.loads((tmp_path / "dagger" / "manifest.json").read_text())["settings"][
+        "driver"
+    ] == ("lsa_lsp")

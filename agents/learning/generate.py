@@ -1,6 +1,8 @@
 """Training data of the subgoal-property network: ``python -m agents.learning.generate``.
 
-DESIGN.md section 7 (ref): the optimistic planner drives a robot through training maps;
+DESIGN.md section 7 (ref): the optimistic planner drives a robot through training maps
+(``--driver`` picks another planner: a learned one gives DAgger-style data from the states
+that planner reaches itself);
 at every step, every *new* frontier (a cell set the frontier tracker has not seen
 before) that the planners would consider (reachable by a robot, goal reachable through
 unknown space) becomes one sample: the panorama of the closest robot rolled to the
@@ -40,6 +42,7 @@ from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.learning.labels import LABEL_FIELDS, subgoal_labels
 
 __all__ = [
+    "DRIVERS",
     "SAMPLE_FIELDS",
     "GenerateSettings",
     "generate",
@@ -53,6 +56,10 @@ _log = logging.getLogger(__name__)
 FORMAT_VERSION = 1
 MANIFEST_FILE = "manifest.json"
 TEST_SEED_RANGE = range(2000, 2100)
+#: Planners that may drive the robots (registry names).
+DRIVERS: tuple[str, ...] = ("optimistic", "lsa_lsp", "mrlsp")
+#: The drivers that plan with a subgoal network.
+LEARNED_DRIVERS: tuple[str, ...] = ("lsa_lsp", "mrlsp")
 #: Arrays of every shard, one row per sample.
 SAMPLE_FIELDS: tuple[str, ...] = (
     "images",
@@ -73,8 +80,12 @@ class GenerateSettings:
     Attributes:
         world: ``"office"`` or ``"maze"``.
         small: Use the small test-size worlds.
-        num_robots: Team size of the optimistic planner that drives.
+        num_robots: Team size of the planner that drives.
         max_cycles: Step limit per map.
+        driver: Registry name of the planner that drives (one of :data:`DRIVERS`).
+        driver_weights: With a learned driver, the weights it plans with: ``None`` for
+            the world's shipped weights, or a checkpoint path. The manifest records the
+            weights' digest, so data of other weights is never mixed into one folder.
         image_shape: ``(height, width)`` of the stored images.
         camera_shape: ``(height, width)`` of the rendered panorama.
     """
@@ -85,6 +96,8 @@ class GenerateSettings:
     max_cycles: int = 1000
     image_shape: tuple[int, int] = IMAGE_SHAPE
     camera_shape: tuple[int, int] = (128, 512)
+    driver: str = "optimistic"
+    driver_weights: str | None = None
 
     def __post_init__(self) -> None:
         """Check the fields."""
@@ -99,16 +112,44 @@ class GenerateSettings:
             if len(shape) != 2 or any(int(v) < 1 for v in shape):
                 raise ValueError(f"{name} must be (height, width) > 0, got {shape}")
             object.__setattr__(self, name, tuple(int(v) for v in shape))
+        if self.driver not in DRIVERS:
+            raise ValueError(f"driver must be one of {list(DRIVERS)}, got {self.driver!r}")
+        if self.driver_weights is not None and self.driver not in LEARNED_DRIVERS:
+            raise ValueError(
+                f"driver_weights is for the learned drivers {list(LEARNED_DRIVERS)}; "
+                f"the {self.driver!r} driver takes none"
+            )
 
     def to_json(self) -> dict[str, Any]:
         """The settings as stored in the manifest."""
         from mrlsp_env.maps import generator_version
 
-        return {
-            "format": FORMAT_VERSION,
-            "world_version": generator_version(self.world),
-            **json.loads(json.dumps(asdict(self))),
-        }
+        fields = json.loads(json.dumps(asdict(self)))
+        # The default driver adds nothing, so manifests written before drivers existed
+        # still match their settings.
+        del fields["driver"], fields["driver_weights"]
+        if self.driver != "optimistic":
+            fields["driver"] = self.driver
+            fields["driver_weights_sha256"] = self.driver_digest()
+        return {"format": FORMAT_VERSION, "world_version": generator_version(self.world), **fields}
+
+    def driver_digest(self) -> str | None:
+        """SHA-256 of the learned driver's weights; ``None`` for a driver without any."""
+        if self.driver not in LEARNED_DRIVERS:
+            return None
+        from agents.learning.checkpoint import load_checkpoint
+        from agents.learning.estimator import shipped_weights
+
+        path = self.driver_weights or shipped_weights(self.world)
+        return str(load_checkpoint(path)[1]["sha256"])
+
+    def make_driver(self) -> Any:
+        """A fresh instance of the driving planner."""
+        from agents.registry import make_agent
+
+        if self.driver in LEARNED_DRIVERS:
+            return make_agent(self.driver, weights=self.driver_weights or self.world)
+        return make_agent(self.driver)
 
 
 def _make_env(settings: GenerateSettings) -> Any:
@@ -137,21 +178,20 @@ def _make_env(settings: GenerateSettings) -> Any:
 
 
 def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]:
-    """Drive the optimistic planner through the map of ``seed``; return its samples.
+    """Drive the settings' planner through the map of ``seed``; return its samples.
 
     Returns:
         ``{field: array}`` for every name of :data:`SAMPLE_FIELDS` (zero rows when no
         frontier qualified), plus ``"episode"``: ``[steps, success, cost_cells]``.
     """
     from agents.navigation import team_view
-    from agents.optimistic import OptimisticAgent
     from agents.protocol import TaskInfo
     from mrlsp_env import subgoals
 
     env = _make_env(settings)
     observations, _ = env.reset(seed=int(seed))
     task = TaskInfo.from_env(env)
-    planner = OptimisticAgent()
+    planner = settings.make_driver()
     planner.reset(task)
     world = env.world
     tracker = subgoals.FrontierTracker()
@@ -442,13 +482,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--robots", type=int, default=1, help="team size of the driving planner")
+    parser.add_argument(
+        "--driver",
+        choices=DRIVERS,
+        default="optimistic",
+        help="planner that drives the robots (a learned one: DAgger-style data)",
+    )
+    parser.add_argument(
+        "--driver-weights",
+        default=None,
+        help="checkpoint of a learned driver (default: the world's shipped weights)",
+    )
     parser.add_argument("--max-cycles", type=int, default=1000, help="step limit per map")
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:
         settings = GenerateSettings(
-            world=args.world, small=args.small, num_robots=args.robots, max_cycles=args.max_cycles
+            world=args.world,
+            small=args.small,
+            num_robots=args.robots,
+            max_cycles=args.max_cycles,
+            driver=args.driver,
+            driver_weights=args.driver_weights,
         )
         seeds = parse_seeds(args.seeds)
         out = args.out or Path("data") / (f"{args.world}_small" if args.small else args.world)

@@ -193,13 +193,54 @@ def _resolution_m(data_settings: Mapping[str, Any]) -> float:
     return float((cls.small() if data_settings.get("small") else cls()).resolution_m)
 
 
+#: Data settings that every folder of one training run must share.
+_SHARED_DATA_SETTINGS = ("world", "world_version", "small", "image_shape", "camera_shape")
+
+
+def _read_data(
+    folders: Sequence[Path],
+) -> tuple[list[dict[str, Any]], list[int]]:
+    """The folders' manifests and the union of their map seeds; check they fit together."""
+    manifests = []
+    for folder in folders:
+        path = folder / MANIFEST_FILE
+        if not path.exists():
+            raise FileNotFoundError(
+                f"{path} not found; run `python -m agents.learning.generate` first"
+            )
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        check_world_version(path, manifest["settings"])
+        manifests.append(manifest)
+    first = manifests[0]["settings"]
+    for folder, manifest in zip(folders[1:], manifests[1:], strict=True):
+        for name in _SHARED_DATA_SETTINGS:
+            if manifest["settings"].get(name) != first.get(name):
+                raise ValueError(
+                    f"{folder} holds data with {name}={manifest['settings'].get(name)!r}, "
+                    f"{folders[0]} with {first.get(name)!r}; one network trains on data of "
+                    f"the same {', '.join(_SHARED_DATA_SETTINGS)}"
+                )
+    seeds = sorted({int(s) for m in manifests for s in m["maps"]})
+    return manifests, seeds
+
+
 def train(
-    data_dir: str | os.PathLike[str],
+    data_dir: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
     out: str | os.PathLike[str],
     settings: TrainSettings,
     progress: bool = True,
 ) -> dict[str, Any]:
     """Train a network on the data set in ``data_dir``; save the checkpoint to ``out``.
+
+    Args:
+        data_dir: A generator folder, or several (for example the optimistic planner's
+            data and DAgger data of a learned driver on the same maps). Several folders
+            must share the world and image settings; the train/validation split is by
+            map over the union of their seeds, so a map's samples from every folder fall
+            on the same side.
+        out: Checkpoint path.
+        settings: Training settings.
+        progress: Show progress bars when stderr is a terminal.
 
     Returns:
         The metadata stored in the checkpoint (settings, data, split, per-epoch metrics,
@@ -210,15 +251,20 @@ def train(
     started = time.perf_counter()
     torch.set_num_threads(settings.threads)
     torch.manual_seed(settings.seed)
-    data_dir = Path(data_dir)
-    manifest = json.loads((data_dir / MANIFEST_FILE).read_text(encoding="utf-8"))
-    data_settings = manifest["settings"]
-    check_world_version(data_dir / MANIFEST_FILE, data_settings)
+    if isinstance(data_dir, (str, os.PathLike)):
+        folders = [Path(data_dir)]
+    else:
+        folders = [Path(d) for d in data_dir]
+    if not folders or len(set(folders)) != len(folders):
+        raise ValueError(f"name each data folder once, got {[str(f) for f in folders]}")
+    manifests, seeds = _read_data(folders)
+    data_settings = manifests[0]["settings"]
     world = data_settings["world"]
     resolution = _resolution_m(data_settings)
-    seeds = sorted(int(s) for s in manifest["maps"])
     train_maps, val_maps = split_maps(seeds, settings.val_fraction, settings.seed)
-    arrays = load_shards(data_dir, seeds)
+    parts = [load_shards(folder) for folder in folders]
+    arrays = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    del parts
     in_val = np.isin(arrays["seed"], val_maps)
     train_index = np.flatnonzero(~in_val)
     if settings.max_samples and len(train_index) > settings.max_samples:
@@ -229,8 +275,8 @@ def train(
     del arrays
     if len(train_data) == 0 or len(val_data) == 0:
         raise ValueError(
-            f"{data_dir}: the split left {len(train_data)} training and {len(val_data)} "
-            "validation samples; generate more maps"
+            f"{', '.join(map(str, folders))}: the split left {len(train_data)} training and "
+            f"{len(val_data)} validation samples; generate more maps"
         )
     net = SubgoalNet(settings.net)
     optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
@@ -287,16 +333,7 @@ def train(
         )
     metadata = {
         "world": world,
-        "data": {
-            "folder": str(data_dir),
-            "settings": data_settings,
-            "maps": len(seeds),
-            "seed_range": [seeds[0], seeds[-1]],
-            "samples_total": int(manifest.get("total_samples", 0)),
-            "generation_cpu_s": manifest.get("generation_cpu_s"),
-            # Wall time and workers of the generator's last run, for the model card.
-            "generation": manifest.get("last_run"),
-        },
+        "data": _data_metadata(folders, manifests, seeds),
         "split": {
             "train_maps": len(train_maps),
             "val_maps": val_maps,
@@ -314,13 +351,55 @@ def train(
     return metadata
 
 
+def _data_metadata(
+    folders: Sequence[Path], manifests: Sequence[Mapping[str, Any]], seeds: Sequence[int]
+) -> dict[str, Any]:
+    """What the checkpoint records of its data (the model card reads it)."""
+
+    def one(folder: Path, manifest: Mapping[str, Any], seeds: Sequence[int]) -> dict[str, Any]:
+        return {
+            "folder": str(folder),
+            "settings": manifest["settings"],
+            "maps": len(seeds),
+            "seed_range": [seeds[0], seeds[-1]],
+            "samples_total": int(manifest.get("total_samples", 0)),
+            "generation_cpu_s": manifest.get("generation_cpu_s"),
+            # Wall time and workers of the generator's last run, for the model card.
+            "generation": manifest.get("last_run"),
+        }
+
+    if len(folders) == 1:
+        return one(folders[0], manifests[0], seeds)
+    each = [
+        one(f, m, sorted(int(s) for s in m["maps"]))
+        for f, m in zip(folders, manifests, strict=True)
+    ]
+    cpu = [e["generation_cpu_s"] for e in each]
+    return {
+        "folder": ", ".join(str(f) for f in folders),
+        "settings": manifests[0]["settings"],
+        "maps": len(seeds),
+        "seed_range": [seeds[0], seeds[-1]],
+        "samples_total": sum(e["samples_total"] for e in each),
+        "generation_cpu_s": None if None in cpu else round(sum(cpu), 2),
+        "generation": None,
+        "folders": each,
+    }
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(
         prog="python -m agents.learning.train", description=__doc__.split("\n\n")[0]
     )
     defaults = TrainSettings()
-    parser.add_argument("--data", type=Path, required=True, help="data folder of the generator")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        nargs="+",
+        required=True,
+        help="data folder(s) of the generator (several: trained on their union)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="checkpoint path (.pt)")
     parser.add_argument("--epochs", type=int, default=defaults.epochs)
     parser.add_argument("--batch-size", type=int, default=defaults.batch_size)
