@@ -41,14 +41,15 @@ import pettingzoo
 
 from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
-from mrlsp_env import __version__, maze_v0, office_v0
+from mrlsp_env import __version__, make
 from mrlsp_env.envs.model import Simulator
 from mrlsp_env.io import atomic_write_json, atomic_write_text
+from mrlsp_env.worlds import WORLD_KINDS
 
 RESULTS = RESULTS_DIR
 #: Training seeds (never the test maps 2000-2099).
 FIRST_SEED = 1000
-WORLDS = {"office": office_v0, "maze": maze_v0}
+WORLDS = WORLD_KINDS
 ROBOTS = (1, 2, 3)
 CAMERA_PX = (128, 512)
 MINIGRID_IDS = ("MiniGrid-Empty-16x16-v0", "MiniGrid-FourRooms-v0")
@@ -145,7 +146,8 @@ def _team_cases() -> list[_TeamCase]:
     cases = []
     for world, robots, camera, threads in specs:
         extra = {} if threads is None else {"camera_threads": threads}
-        env = WORLDS[world].parallel_env(
+        env = make(
+            world,
             num_robots=robots,
             camera=camera,
             camera_height_px=CAMERA_PX[0],

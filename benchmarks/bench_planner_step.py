@@ -37,7 +37,7 @@ from benchmarks import RESULTS_DIR
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.seeds import parse_seeds
 
 RESULTS = RESULTS_DIR
 
@@ -72,12 +72,12 @@ def measure(world: str, planner: str, robots: int, seeds: Sequence[int]) -> dict
     """Time both planners' ``act`` on the same observation stream of each seed."""
     from agents.protocol import TaskInfo
     from agents.registry import make_agent
-    from benchmarks.run import WORLDS
+    from mrlsp_env import make
 
     holding_ms: list[float] = []
     reference_ms: list[float] = []
     for seed in seeds:
-        env = WORLDS[world].parallel_env(num_robots=robots, camera=True)
+        env = make(world, num_robots=robots, camera=True)
         observations, _ = env.reset(seed=seed)
         task = TaskInfo.from_env(env)
         holding = make_agent(planner)

@@ -41,9 +41,9 @@ from typing import Any
 
 from benchmarks import leaderboard
 from benchmarks import run as bench
-from benchmarks.backends import BACKENDS, map_unordered
+from mrlsp_env.backends import BACKENDS, map_unordered
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.seeds import parse_seeds
 
 log = logging.getLogger("benchmarks.full")
 

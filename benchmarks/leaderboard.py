@@ -89,15 +89,12 @@ def step_length_m(world: str, config: Mapping[str, Any] | None = None) -> float:
         ``step_cells`` (the env setting, else its default) x the world's resolution.
     """
     from mrlsp_env.envs.config import NavConfig
-    from mrlsp_env.maps import maze, office, small_config
+    from mrlsp_env.worlds import spec
 
     config = config or {}
     env = (config.get("env") or {}).get(world, {})
     step_cells = float(env.get("step_cells", NavConfig().step_cells))
-    if config.get("small_worlds"):
-        world_config = small_config(world)
-    else:
-        world_config = {"office": office.OfficeConfig, "maze": maze.MazeConfig}[world]()
+    world_config = spec(world).config(small=bool(config.get("small_worlds")))
     return step_cells * float(world_config.resolution_m)
 
 

@@ -51,23 +51,23 @@ from typing import Any
 from tqdm import tqdm
 
 from benchmarks import RESULTS_DIR
-from benchmarks.backends import BACKENDS, check_backend, map_unordered
 from benchmarks.diagnostics import EpisodeTrace
-from mrlsp_env import maze_v0, office_v0
+from mrlsp_env.backends import BACKENDS, check_backend, map_unordered
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps import generator_version, small_config, version_mismatch
-from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.maps import generator_version, version_mismatch
+from mrlsp_env.seeds import TEST_SEEDS_TEXT, parse_seeds
+from mrlsp_env.worlds import WORLD_KINDS
+from mrlsp_env.worlds import make as make_world_env
+from mrlsp_env.worlds import spec as world_spec
 
 log = logging.getLogger("benchmarks.run")
 
-WORLDS: dict[str, Any] = {"office": office_v0, "maze": maze_v0}
-#: Env settings of the small worlds: the small maze's corridors are narrower than the
-#: default goal radius of 3 steps, so the goal is reached at 1 step.
-SMALL_ENV_KWARGS: dict[str, dict[str, Any]] = {"office": {}, "maze": {"goal_radius_steps": 1.0}}
+#: The world kinds the runner plays (:mod:`mrlsp_env.worlds`).
+WORLDS: tuple[str, ...] = WORLD_KINDS
 DEFAULT_OUT = RESULTS_DIR / "leaderboard"
 DEFAULT_SMALL_OUT = RESULTS_DIR / "leaderboard_small"
 DEFAULT_QUICK_OUT = RESULTS_DIR / "leaderboard_quick"
-TEST_SEEDS = "2000-2099"
+TEST_SEEDS = TEST_SEEDS_TEXT
 #: Seeds of ``--quick``: the first test seeds, as many as fit in about 5 minutes on two
 #: cores with every planner at full size (the README gives the measured time).
 QUICK_SEEDS = "2000-2001"
@@ -228,11 +228,11 @@ def make_planner(spec: EpisodeSpec) -> Any:
 
 def make_env(spec: EpisodeSpec, camera: bool, render_mode: str | None = None) -> Any:
     """Build the ``ParallelEnv`` of ``spec``."""
-    world_config = small_config(spec.world) if spec.small else None
-    return WORLDS[spec.world].parallel_env(
+    return make_world_env(
+        spec.world,
+        small=spec.small,
         num_robots=spec.robots,
         camera=camera,
-        world_config=world_config,
         render_mode=render_mode,
         **spec.env_kwargs,
     )
@@ -368,7 +368,7 @@ def run_config(settings: Settings) -> dict[str, Any]:
     """The settings that change episode results, as stored in ``config.json``."""
     env = {
         world: {
-            **(SMALL_ENV_KWARGS[world] if settings.small_worlds else {}),
+            **(world_spec(world).small_env_kwargs if settings.small_worlds else {}),
             **({} if settings.max_cycles is None else {"max_cycles": settings.max_cycles}),
         }
         for world in WORLDS

@@ -42,12 +42,11 @@ from typing import Any
 from benchmarks import leaderboard
 from benchmarks import run as bench
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.seeds import parse_seeds, refuse_test_seeds
 
 log = logging.getLogger("benchmarks.sweep")
 
 #: Seeds a sweep may not use: the test maps.
-TEST_SEED_RANGE = range(2000, 2100)
 SWEEP_FILE = "sweep.json"
 
 
@@ -131,15 +130,11 @@ def planner_parameters(factory: Callable[..., Any]) -> list[str]:
 
 def check_seeds(seeds: str) -> list[int]:
     """The seeds of ``seeds``; raise ``ValueError`` if any is a test map (2000-2099)."""
-    values = parse_seeds(seeds)
-    bad = sorted(s for s in values if s in TEST_SEED_RANGE)
-    if bad:
-        raise ValueError(
-            f"seeds {bad[:5]}{'...' if len(bad) > 5 else ''} are test maps (2000-2099), which "
-            "must not be used for tuning; sweep on training or validation maps such as "
-            "1000-1499 or 1500-1999"
-        )
-    return values
+    return refuse_test_seeds(
+        parse_seeds(seeds),
+        "seeds",
+        "tune on training or validation maps such as 1000-1499 or 1500-1599",
+    )
 
 
 def variant_name(planner: str, kwargs: Mapping[str, Any]) -> str:

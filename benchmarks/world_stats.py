@@ -52,8 +52,8 @@ from benchmarks import RESULTS_DIR, leaderboard
 from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, maze, office
-from mrlsp_env.maps.__main__ import parse_seeds
 from mrlsp_env.maps.world import FREE, Semantic, World
+from mrlsp_env.seeds import TEST_SEEDS, parse_seeds
 
 RESULTS = RESULTS_DIR
 
@@ -370,7 +370,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--worlds", nargs="+", choices=WORLD_KINDS, default=list(WORLD_KINDS), help="worlds"
     )
     parser.add_argument(
-        "--seeds", type=parse_seeds, default=list(range(2000, 2100)), help="e.g. 2000-2099"
+        "--seeds", type=parse_seeds, default=list(TEST_SEEDS), help="e.g. 2000-2099"
     )
     parser.add_argument(
         "--blocks",

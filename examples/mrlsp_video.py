@@ -19,9 +19,8 @@ import cv2
 import numpy as np
 
 from agents import TaskInfo, make_agent
-from mrlsp_env import maze_v0, office_v0, subgoals
+from mrlsp_env import make, subgoals
 from mrlsp_env.envs.rendering import frame_layout, robot_rgb
-from mrlsp_env.maps import small_config
 from mrlsp_env.video import save_video
 
 
@@ -38,12 +37,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("mrlsp.mp4"))
     args = parser.parse_args()
 
-    module = office_v0 if args.world == "office" else maze_v0
-    kwargs = {"world_config": small_config(args.world)} if args.small else {}
-    if args.small and args.world == "maze":
-        kwargs["goal_radius_steps"] = 1.0
-    env = module.parallel_env(
-        num_robots=args.robots, camera=True, render_mode="rgb_array", **kwargs
+    env = make(
+        args.world, small=args.small, num_robots=args.robots, camera=True, render_mode="rgb_array"
     )
     options = {"samples": args.samples} if args.planner == "mrlsp" else {}
     agent = make_agent(args.planner, weights=args.world, **options)

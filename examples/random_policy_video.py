@@ -14,8 +14,7 @@ import argparse
 import functools
 from pathlib import Path
 
-from mrlsp_env import maze_v0, office_v0
-from mrlsp_env.maps import small_config
+from mrlsp_env import make
 from mrlsp_env.video import record_episode
 
 
@@ -30,17 +29,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("random_policy.mp4"))
     args = parser.parse_args()
 
-    module = office_v0 if args.world == "office" else maze_v0
-    settings = (
-        {}
-        if args.full
-        else {
-            "world_config": small_config(args.world),
-            "camera_height_px": 32,
-            "camera_width_px": 128,
-        }
+    settings = {} if args.full else {"camera_height_px": 32, "camera_width_px": 128}
+    env_fn = functools.partial(
+        make, args.world, small=not args.full, num_robots=args.robots, **settings
     )
-    env_fn = functools.partial(module.parallel_env, num_robots=args.robots, **settings)
     summary = record_episode(
         env_fn, args.out, seed=args.seed, max_steps=args.max_steps, fps=args.fps
     )

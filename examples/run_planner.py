@@ -16,8 +16,7 @@ import argparse
 from pathlib import Path
 
 from agents import PLANNERS, TaskInfo, make_agent
-from mrlsp_env import maze_v0, office_v0
-from mrlsp_env.maps import small_config
+from mrlsp_env import make
 from mrlsp_env.video import record_episode
 
 
@@ -33,17 +32,14 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("planner.mp4"))
     args = parser.parse_args()
 
-    module = office_v0 if args.world == "office" else maze_v0
-    settings = {} if args.full else {"world_config": small_config(args.world)}
-    if not args.full and args.world == "maze":
-        settings["goal_radius_steps"] = 1.0  # the tiny maze's goal is a few cells away
-    env = module.parallel_env(
+    env = make(
+        args.world,
+        small=not args.full,  # the small maze's goal radius is 1 step (mrlsp_env.worlds)
         render_mode="rgb_array",
         num_robots=args.robots,
         camera=args.camera,
         camera_height_px=32,
         camera_width_px=128,
-        **settings,
     )
     agent = make_agent(args.planner)
     task = TaskInfo.from_env(env)

@@ -28,8 +28,7 @@ from agents.learning.estimator import SubgoalEstimator  # noqa: E402
 from agents.learning.features import subgoal_inputs  # noqa: E402
 from agents.learning.labels import subgoal_labels  # noqa: E402
 from agents.navigation import team_view  # noqa: E402
-from mrlsp_env import maze_v0, office_v0, subgoals  # noqa: E402
-from mrlsp_env.maps import small_config  # noqa: E402
+from mrlsp_env import make, subgoals  # noqa: E402
 
 
 def main() -> None:
@@ -42,9 +41,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("subgoal_properties.png"))
     args = parser.parse_args()
 
-    module = office_v0 if args.world == "office" else maze_v0
-    kwargs = {"world_config": small_config(args.world)} if args.small else {}
-    env = module.parallel_env(num_robots=1, camera=True, **kwargs)
+    env = make(args.world, small=args.small, num_robots=1, camera=True)
     observations, _ = env.reset(seed=args.seed)
     task = TaskInfo.from_env(env)
     planner = OptimisticAgent()

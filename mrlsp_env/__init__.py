@@ -1,8 +1,9 @@
 """mrlsp-env: multi-robot navigation in partially mapped buildings.
 
 ``env = mrlsp_env.office_v0(num_robots=2)`` and ``mrlsp_env.maze_v0(...)`` give the
-PettingZoo ``ParallelEnv``s; ``mrlsp_env.office_v0.env()`` the AEC version. The package
-also holds the world generators (:mod:`mrlsp_env.maps`), the grid toolkit
+PettingZoo ``ParallelEnv``s; ``mrlsp_env.office_v0.env()`` the AEC version;
+``mrlsp_env.make(kind, small=False, **kwargs)`` either by name (:mod:`mrlsp_env.worlds`).
+The package also holds the world generators (:mod:`mrlsp_env.maps`), the grid toolkit
 (:mod:`mrlsp_env.grid`) and the sensors (:mod:`mrlsp_env.sensing`).
 
 Conventions: grids are ``[row, col]``; world coordinates are metres with
@@ -18,6 +19,7 @@ _shadowing.check()  # before anything can import a foreign ``agents`` or ``bench
 
 from mrlsp_env import _core, maze_v0, office_v0  # noqa: E402
 from mrlsp_env.registration import register_envs  # noqa: E402
+from mrlsp_env.worlds import make  # noqa: E402
 
 try:
     __version__ = version("mrlsp-env")
@@ -26,4 +28,4 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 
 register_envs()
 
-__all__ = ["__version__", "maze_v0", "office_v0"]
+__all__ = ["__version__", "make", "maze_v0", "office_v0"]

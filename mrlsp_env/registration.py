@@ -10,12 +10,13 @@ from __future__ import annotations
 import gymnasium
 import pettingzoo
 
-WORLD_MODULES = {"office": "mrlsp_env.office_v0", "maze": "mrlsp_env.maze_v0"}
+from mrlsp_env import worlds
 
 
 def register_envs() -> None:
     """Register every id once (importing :mod:`mrlsp_env` calls this)."""
-    for kind, module in WORLD_MODULES.items():
+    for kind in worlds.WORLD_KINDS:
+        module = worlds.spec(kind).env_module
         env_id = f"mrlsp/{kind}-v0"
         if env_id not in pettingzoo.parallel_registry:
             pettingzoo.register("parallel", env_id, entry_point=f"{module}:parallel_env")

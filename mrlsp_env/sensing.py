@@ -41,7 +41,6 @@ import numpy as np
 from mrlsp_env import _core
 from mrlsp_env._checks import cell_array, int8_grid
 from mrlsp_env.maps.world import OCCUPIED_CLASSES, Semantic
-from mrlsp_env.render import SEMANTIC_RGB
 
 __all__ = [
     "CAMERA_APPROACH_WALL",
@@ -64,14 +63,30 @@ __all__ = [
 
 RGB = tuple[int, int, int]
 
-#: Wall colour of each solid class, as seen by the camera: the top-down palette's wall
-#: colours (hallway walls grey, room walls tan, tables brown).
-CAMERA_WALL_RGB: dict[Semantic, RGB] = {c: SEMANTIC_RGB[c] for c in sorted(OCCUPIED_CLASSES)}
+# The camera's palette is part of what the robots observe, so it is defined here and not
+# taken from the top-down pictures (:data:`mrlsp_env.render.SEMANTIC_RGB`): recolouring a
+# picture must not change the panoramas that the shipped networks and policies were
+# trained on. The values equal the picture palette's today; the golden transcripts
+# (``tests/golden/``) pin the panorama bytes.
 
-#: Floor colour of each free class: the top-down palette's floor colours, all lighter
-#: than the walls around them (the maze's guide path stays green).
+#: Wall colour of each solid class, as seen by the camera (the map's outer border dark,
+#: hallway walls grey, room walls tan, tables brown).
+CAMERA_WALL_RGB: dict[Semantic, RGB] = {
+    Semantic.OUTSIDE: (40, 40, 46),
+    Semantic.CLUTTER: (120, 72, 35),
+    Semantic.HALLWAY_WALL: (105, 105, 110),
+    Semantic.ROOM_WALL: (176, 138, 88),
+    Semantic.MAZE_WALL: (70, 70, 90),
+}
+
+#: Floor colour of each free class, all lighter than the walls around them (the maze's
+#: guide path stays green).
 CAMERA_FLOOR_RGB: dict[Semantic, RGB] = {
-    c: SEMANTIC_RGB[c] for c in Semantic if c not in OCCUPIED_CLASSES
+    Semantic.HALLWAY: (205, 205, 205),
+    Semantic.ROOM: (238, 222, 190),
+    Semantic.DOOR: (150, 110, 200),
+    Semantic.MAZE_FLOOR: (225, 225, 225),
+    Semantic.MAZE_PATH: (60, 180, 75),
 }
 
 #: Colour of the ceiling (unshaded).

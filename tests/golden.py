@@ -126,7 +126,7 @@ def untimed(record: Mapping[str, Any]) -> dict[str, Any]:
 def episodes(workers: int = 2) -> dict[str, Any]:
     """``{"WORLD/PLANNER/ROBOTS/SEED": untimed record}`` of the leaderboard slice."""
     from benchmarks import run as bench
-    from benchmarks.backends import map_unordered
+    from mrlsp_env.backends import map_unordered
 
     settings = bench.Settings(small=True, seeds=EPISODE_SEEDS, workers=workers, progress=False)
     specs = bench.episode_specs(settings, bench.registered_planners())

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
+from mrlsp_env import seeds as seeds_module
 from mrlsp_env.maps import __main__ as cli
 from mrlsp_env.maps import generate, small_config
 from mrlsp_env.maps.world import Semantic
@@ -54,10 +55,10 @@ def test_bad_picture_arguments():
 
 
 def test_parse_seeds():
-    assert cli.parse_seeds("2000-2002,7") == [2000, 2001, 2002, 7]
+    assert seeds_module.parse_seeds("2000-2002,7") == [2000, 2001, 2002, 7]
     for bad in ["", "a", "5-3", "-1"]:
         with pytest.raises(ValueError, match="seeds"):
-            cli.parse_seeds(bad)
+            seeds_module.parse_seeds(bad)
 
 
 def test_cli_writes_pictures_and_index(tmp_path):

@@ -596,7 +596,7 @@ def test_full_run_plays_mrlsp_100k_only_where_the_paper_does(monkeypatch):
 
 POOL_CLOSED_EARLY = """
 import sys, time
-from benchmarks import backends
+from mrlsp_env import backends
 
 def slow(i):
     time.sleep(0.05 if i == 0 else 5)

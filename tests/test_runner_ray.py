@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from benchmarks import backends
 from benchmarks import run as bench
+from mrlsp_env import backends
 from tests.test_runner import ROOT, interrupt_and_resume, records, untimed
 
 ray = pytest.importorskip("ray")

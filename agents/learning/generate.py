@@ -15,7 +15,7 @@ an interrupted run resumes where it stopped: finished shards are kept) and
 other settings is refused. Test maps (seeds 2000-2099) are refused.
 
 Maps run in local worker processes, or as Ray tasks with ``--backend ray`` (``--address
-auto`` for a cluster; :mod:`benchmarks.backends`, ``docs/ray_cluster.md``); the workers
+auto`` for a cluster; :mod:`mrlsp_env.backends`, ``docs/ray_cluster.md``); the workers
 send their samples back and only this process writes the shards.
 
 Example:
@@ -55,7 +55,6 @@ _log = logging.getLogger(__name__)
 
 FORMAT_VERSION = 1
 MANIFEST_FILE = "manifest.json"
-TEST_SEED_RANGE = range(2000, 2100)
 #: Planners that may drive the robots (registry names).
 DRIVERS: tuple[str, ...] = ("optimistic", "lsa_lsp", "mrlsp")
 #: The drivers that plan with a subgoal network.
@@ -153,27 +152,18 @@ class GenerateSettings:
 
 
 def _make_env(settings: GenerateSettings) -> Any:
-    from mrlsp_env import maze_v0, office_v0
-    from mrlsp_env.maps.maze import MazeConfig
-    from mrlsp_env.maps.office import OfficeConfig
+    from mrlsp_env import make
 
-    module = {"office": office_v0, "maze": maze_v0}[settings.world]
-    kwargs: dict[str, Any] = {}
-    if settings.small:
-        kwargs["world_config"] = (
-            OfficeConfig.small() if settings.world == "office" else MazeConfig.small()
-        )
-        if settings.world == "maze":
-            kwargs["goal_radius_steps"] = 1.0
     height, width = settings.camera_shape
-    return module.parallel_env(
+    return make(
+        settings.world,
+        small=settings.small,
         num_robots=settings.num_robots,
         camera=True,
         camera_height_px=height,
         camera_width_px=width,
         camera_threads=1,
         max_cycles=settings.max_cycles,
-        **kwargs,
     )
 
 
@@ -328,13 +318,9 @@ def _check_manifest(out: Path, settings: GenerateSettings) -> dict[str, Any]:
 
 def check_training_seeds(seeds: Sequence[int]) -> list[int]:
     """Return ``seeds`` as a list; raise ``ValueError`` if any is a test seed (2000-2099)."""
-    seeds = [int(s) for s in seeds]
-    bad = sorted({s for s in seeds if s in TEST_SEED_RANGE})
-    if bad:
-        raise ValueError(
-            f"seeds {bad[:5]}{'...' if len(bad) > 5 else ''} are test maps (2000-2099); "
-            "train on other seeds (the default is 1000-1499)"
-        )
+    from mrlsp_env.seeds import refuse_test_seeds
+
+    seeds = refuse_test_seeds(seeds, "seeds", "train on other seeds (the default is 1000-1499)")
     if len(set(seeds)) != len(seeds):
         raise ValueError("seeds name a map twice; give each once")
     return seeds
@@ -358,7 +344,7 @@ def generate(
         workers: Worker processes (0: in this process); with ``backend="ray"``, the
             CPUs of the local Ray instance it starts (0: all).
         progress: Show a progress bar when stderr is a terminal.
-        backend: ``"local"`` or ``"ray"`` (:func:`benchmarks.backends.map_unordered`).
+        backend: ``"local"`` or ``"ray"`` (:func:`mrlsp_env.backends.map_unordered`).
         address: Ray address (``"auto"``, ``"ray://HOST:10001"``); ``None``: local.
 
     Returns:
@@ -368,7 +354,7 @@ def generate(
         ValueError: Test seeds, other settings in ``out``, or bad backend settings.
         RuntimeError: ``backend="ray"`` without Ray installed.
     """
-    from benchmarks.backends import check_backend, map_unordered
+    from mrlsp_env.backends import check_backend, map_unordered
     from mrlsp_env.io import atomic_write_json
 
     check_backend(backend, workers, address)
@@ -463,7 +449,7 @@ def load_shards(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
-    from mrlsp_env.maps.__main__ import parse_seeds
+    from mrlsp_env.seeds import parse_seeds
 
     parser = argparse.ArgumentParser(
         prog="python -m agents.learning.generate", description=__doc__.split("\n\n")[0]

@@ -185,12 +185,10 @@ def evaluate(
 
 
 def _resolution_m(data_settings: Mapping[str, Any]) -> float:
-    from mrlsp_env.maps.maze import MazeConfig
-    from mrlsp_env.maps.office import OfficeConfig
+    from mrlsp_env.worlds import spec
 
-    world = data_settings["world"]
-    cls = OfficeConfig if world == "office" else MazeConfig
-    return float((cls.small() if data_settings.get("small") else cls()).resolution_m)
+    config = spec(data_settings["world"]).config(small=bool(data_settings.get("small")))
+    return float(config.resolution_m)
 
 
 #: Data settings that every folder of one training run must share.

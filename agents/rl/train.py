@@ -48,10 +48,8 @@ from typing import Any
 import numpy as np
 
 from agents.learning._progress import progress_bar
-from agents.learning.generate import TEST_SEED_RANGE
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json
-from mrlsp_env.maps import small_config
-from mrlsp_env.maps.__main__ import parse_seeds
+from mrlsp_env.seeds import parse_seeds, refuse_test_seeds
 
 __all__ = ["TrainArgs", "build_env", "evaluate", "main", "train"]
 
@@ -155,13 +153,7 @@ class TrainArgs:
             text = getattr(self, name)
             if name == "eval_seeds" and not text:
                 continue
-            seeds = parse_seeds(text)
-            test = sorted(set(seeds) & set(TEST_SEED_RANGE))
-            if test:
-                raise ValueError(
-                    f"{name} includes test maps {test[:5]}...; train and validate on other "
-                    "seeds (the test maps 2000-2099 are for the leaderboard only)"
-                )
+            refuse_test_seeds(parse_seeds(text), name, "train and validate on other seeds")
 
     @property
     def train_seeds(self) -> tuple[int, ...]:
@@ -181,14 +173,9 @@ class TrainArgs:
 
 def build_env(world: str, num_robots: int, small: bool, **kwargs: Any) -> Any:
     """One ``ParallelEnv`` of the training setup (a picklable factory via ``partial``)."""
-    from mrlsp_env import maze_v0, office_v0
+    from mrlsp_env import make
 
-    module = {"office": office_v0, "maze": maze_v0}[world]
-    if small:
-        kwargs.setdefault("world_config", small_config(world))
-        if world == "maze":
-            kwargs.setdefault("goal_radius_steps", 1.0)
-    return module.parallel_env(num_robots=num_robots, camera_threads=1, **kwargs)
+    return make(world, small=small, num_robots=num_robots, camera_threads=1, **kwargs)
 
 
 def _view_config(args: TrainArgs) -> Any:

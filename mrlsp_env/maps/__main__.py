@@ -25,32 +25,9 @@ from mrlsp_env.io import atomic_write_json
 from mrlsp_env.maps import WORLD_KINDS, generate, small_config
 from mrlsp_env.maps.world import FREE, World
 from mrlsp_env.render import save_png, world_image
+from mrlsp_env.seeds import parse_seeds
 
 log = logging.getLogger("mrlsp_env.maps")
-
-
-def parse_seeds(text: str) -> list[int]:
-    """Parse ``"2000-2003,7,9"`` into ``[2000, 2001, 2002, 2003, 7, 9]``.
-
-    Ranges are inclusive at both ends. Raises ``ValueError`` naming the bad part.
-    """
-    seeds: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
-        lo, sep, hi = part.partition("-")
-        try:
-            first, last = (int(lo), int(hi)) if sep else (int(part), int(part))
-        except ValueError:
-            raise ValueError(
-                f"seeds: {part!r} is not an integer or a range like 2000-2099"
-            ) from None
-        if first < 0 or last < first:
-            raise ValueError(f"seeds: range {part!r} must be non-negative and ascending")
-        seeds.extend(range(first, last + 1))
-    if not seeds:
-        raise ValueError(f"seeds: {text!r} names no seed")
-    return seeds
 
 
 def summarise(world: World) -> dict[str, object]:

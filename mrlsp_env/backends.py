@@ -2,7 +2,7 @@
 
 :func:`map_unordered` is shared by the leaderboard runner (:mod:`benchmarks.run`), the
 sweeps (:mod:`benchmarks.sweep`) and the data generator
-(:mod:`agents.learning.generate`). Backends:
+(:mod:`agents.learning.generate`), so it lives below both and imports neither. Backends:
 
 - ``local``: a ``spawn`` process pool of ``workers`` processes on this machine, or this
   process itself with ``workers=0`` (for debugging).
@@ -16,7 +16,7 @@ sweeps (:mod:`benchmarks.sweep`) and the data generator
 
 The caller (the *driver*) gets every result back and is the only one that writes
 files, so a cluster's nodes need no shared file system. On ``KeyboardInterrupt``
-(Ctrl-C, SIGINT) the pending jobs are cancelled, the results that had already finished
+(Ctrl-C, SIGINT) the pending jobs are dropped, the results that had already finished
 are still yielded, the workers are stopped, and the interrupt is raised again.
 """
 
@@ -32,7 +32,7 @@ from typing import Any, TypeVar
 
 __all__ = ["BACKENDS", "RAY_INSTALL_HINT", "check_backend", "map_unordered"]
 
-log = logging.getLogger("benchmarks.backends")
+log = logging.getLogger(__name__)
 
 T = TypeVar("T")
 R = TypeVar("R")
