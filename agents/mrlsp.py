@@ -1,8 +1,9 @@
 """MR-LSP: the multi-robot Learning over Subgoals Planner (Khanal and Stein, ICRA 2023).
 
 DESIGN.md section 6. Each step, on top of the learned planners' shared work
-(:class:`agents.lsa_lsp.LearnedFrontierAgent`: properties of new subgoals from the closest
-robot's panorama, the 12-subgoal selection and every robot's LSP costs):
+(:class:`agents.learned.LearnedRule`: properties of new subgoals from the closest robot's
+panorama, the 12-subgoal selection and every robot's LSP costs), :class:`MRLSPChoice`
+chooses the subgoals:
 
 1. At most 7 subgoals (ref): each robot's LSP top 7 (by the cost of the best ordering
    that begins with the subgoal), interleaved by rank (robot 0's best, robot 1's best,
@@ -25,12 +26,14 @@ robot's panorama, the 12-subgoal selection and every robot's LSP costs):
 
 With one robot MR-LSP is LSP (ref): the robot's subgoal comes from the exact LSP costs
 of the kept subgoals, by the same rule and default commitment as LSA-LSP's
-(:meth:`agents.lsa_lsp.LearnedFrontierAgent._lsp_choose`,
-:data:`agents.lsa_lsp.LSA_LSP_COMMIT_MARGIN`), so both make the same decisions;
+(:meth:`agents.learned.LearnedRule.lsp_choose`,
+:data:`agents.learned.LSA_LSP_COMMIT_MARGIN`), so both make the same decisions;
 ``commit_margin`` and ``commit_fraction`` are for the joint decisions of 2 or more robots.
 
 The goal rule ("drive to the goal once it is seen") and blocking come from
-:class:`agents.optimistic.FrontierPlanner`.
+:class:`agents.frontier_agent.FrontierPlanner`. The 100,000-sample variant (the paper's
+remedy for its 3-robot office run) is the registry entry ``mrlsp_100k``:
+``MRLSPAgent(samples=100_000)``.
 """
 
 from __future__ import annotations
@@ -39,19 +42,19 @@ import os
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
+from agents.assignment import assign_distinct, bounded_assignment
 from agents.commitment import (
     DEFAULT_COMMIT_FRACTION,
     DEFAULT_COMMIT_MARGIN,
     DEFAULT_TIE_TOLERANCE,
     choose_root_action,
 )
-from agents.lsa_lsp import LSA_LSP_COMMIT_MARGIN, LearnedFrontierAgent, LSPStep
+from agents.frontier_agent import AssignmentProblem, FrontierAgent
+from agents.learned import LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
-from agents.optimistic import AssignmentProblem, assign_distinct
 
-__all__ = ["MRLSP100kAgent", "MRLSPAgent", "interleave_top"]
+__all__ = ["MRLSPAgent", "MRLSPChoice", "interleave_top"]
 
 
 def interleave_top(cost: np.ndarray, limit: int) -> np.ndarray:
@@ -78,8 +81,124 @@ def interleave_top(cost: np.ndarray, limit: int) -> np.ndarray:
     return np.array(chosen, dtype=np.int64)
 
 
-class MRLSPAgent(LearnedFrontierAgent):
+class MRLSPChoice:
+    """MR-LSP's choice of subgoals: PO-UCT over joint assignments (LSP with one robot).
+
+    Args:
+        samples: PO-UCT samples per step.
+        exploration: UCB exploration constant [cells].
+        max_planning_subgoals: Subgoals the search plans over.
+
+    Attributes:
+        last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
+            before the first search).
+        last_step: The last step's :class:`~agents.learned.LSPStep`.
+        last_picked: Its columns the search planned over (the interleaved top 7).
+    """
+
+    def __init__(
+        self,
+        samples: int = DEFAULT_SAMPLES,
+        exploration: float = DEFAULT_EXPLORATION,
+        max_planning_subgoals: int = 7,
+    ) -> None:
+        """Check and store the settings."""
+        for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        self.samples = samples
+        self.exploration = float(exploration)
+        self.max_planning_subgoals = max_planning_subgoals
+        self.last_decision: Any = None
+        self.last_step: LSPStep | None = None
+        self.last_picked = np.zeros(0, dtype=np.int64)
+
+    def commit_margin(self, rule: LearnedRule, robots: int) -> float | None:
+        """MR-LSP's margin for joint decisions; one robot keeps LSA-LSP's (none)."""
+        return LSA_LSP_COMMIT_MARGIN if robots == 1 else rule.commit_margin
+
+    def choose(
+        self, rule: LearnedRule, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
+    ) -> np.ndarray:
+        """The kept-subgoal column of each robot (-1: none)."""
+        n = step.cost.shape[0]
+        if n == 1:
+            # One robot: MR-LSP is LSP (ref): LSA-LSP's rule and default commitment on
+            # the exact LSP costs; MR-LSP's own margin is for its joint decisions.
+            self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
+            return rule.lsp_choose(step, committed, self.commit_margin(rule, 1))
+        first = [int(c) for c in dict.fromkeys(committed.tolist()) if c >= 0]
+        ranked = interleave_top(step.cost, step.cost.shape[1])
+        picked = np.array(
+            (first + [int(c) for c in ranked if int(c) not in first])[: self.max_planning_subgoals],
+            dtype=np.int64,
+        )
+        self.last_step, self.last_picked = step, picked
+        if picked.size == 0:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        props = step.props.subset(picked)
+        if rule.correct_low_prob:
+            props = props.low_probability_corrected()
+        seed = (rule.seed * 1_000_003 + problem.step) % (2**63)
+        distance = step.to_frontier[:, picked]
+        decision = plan(
+            distance,
+            step.to_goal[picked],
+            step.between[np.ix_(picked, picked)],
+            props,
+            samples=self.samples,
+            exploration=self.exploration,
+            seed=seed,
+        )
+        self.last_decision = decision
+        if not decision.root_actions:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        position = {int(c): j for j, c in enumerate(picked)}
+        index, kept = choose_root_action(
+            decision.root_actions,
+            decision.values,
+            decision.visits,
+            distance,
+            [position.get(int(c), -1) for c in committed],
+            rule.tie_tolerance,
+            rule.commit_margin,
+            rule.commit_fraction,
+        )
+        action = decision.root_actions[index]
+        if kept:
+            columns = np.array([int(picked[a]) if a >= 0 else -1 for a in action], dtype=np.int64)
+            same = all(
+                int(c) < 0 or int(c) == int(k) for c, k in zip(committed, columns, strict=True)
+            )
+            best = int(np.argmin(np.where(np.isfinite(decision.values), decision.values, np.inf)))
+            rule.last_kept_commitment = same and index != best
+            if (columns >= 0).all():
+                return columns
+        targets = [int(picked[a]) for a in action if a >= 0]
+        if not targets:
+            return assign_distinct(step.to_frontier + step.to_goal[None, :])
+        # Re-assign the chosen subgoals (with repeats) by d_i(s) + d_goal(s).
+        optimistic = step.to_frontier + step.to_goal[None, :]
+        columns = np.full(n, -1, dtype=np.int64)
+        cost = optimistic[:, targets]
+        rows, cols, finite = bounded_assignment(cost)
+        for r, c, good in zip(rows, cols, finite, strict=True):
+            if good:
+                columns[r] = targets[c]
+        idle = columns < 0
+        if idle.any():
+            fallback = assign_distinct(optimistic)
+            columns[idle] = fallback[idle]
+        return columns
+
+
+class MRLSPAgent(FrontierAgent):
     """Multi-robot LSP by PO-UCT over joint subgoal assignments.
+
+    A :class:`~agents.frontier_agent.FrontierAgent` whose rule is a
+    :class:`~agents.learned.LearnedRule` with the :class:`MRLSPChoice`; the rule's and
+    the choice's settings and attributes (``last_decision``, ``stats``, ...) are the
+    agent's.
 
     Args:
         weights: ``"office"``/``"maze"``, a checkpoint path, or ``None`` (the task's world).
@@ -99,13 +218,6 @@ class MRLSPAgent(LearnedFrontierAgent):
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
         reestimate_ratio: Re-evaluate a frontier from a nearer view (``None``: never).
         p_logit_bias: Added to the network's ``P_S`` logit (0: none).
-            These are :class:`~agents.lsa_lsp.LearnedFrontierAgent`'s.
-
-    Attributes:
-        last_decision: The last :class:`~agents.mrlsp_search.MRLSPDecision` (``None``
-            before the first search).
-        last_step: The last step's :class:`~agents.lsa_lsp.LSPStep`.
-        last_picked: Its columns the search planned over (the interleaved top 7).
     """
 
     name = "mrlsp"
@@ -129,11 +241,12 @@ class MRLSPAgent(LearnedFrontierAgent):
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
     ) -> None:
-        """Store the settings; :meth:`reset` loads the weights."""
-        super().__init__(
+        """Build the learned rule with MR-LSP's choice."""
+        rule = LearnedRule(
+            MRLSPChoice(samples, exploration, max_planning_subgoals),
+            type(self).__name__,
             weights,
             max_subgoals,
-            inflation_radius_cells,
             estimator,
             correct_low_prob,
             tie_tolerance=tie_tolerance,
@@ -145,109 +258,4 @@ class MRLSPAgent(LearnedFrontierAgent):
             reestimate_ratio=reestimate_ratio,
             p_logit_bias=p_logit_bias,
         )
-        for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        self.samples = samples
-        self.exploration = float(exploration)
-        self.max_planning_subgoals = max_planning_subgoals
-        self.last_decision: Any = None
-        self.last_step: LSPStep | None = None
-        self.last_picked = np.zeros(0, dtype=np.int64)
-
-    def _commit_margin(self, robots: int) -> float | None:
-        """MR-LSP's margin for joint decisions; one robot keeps LSA-LSP's (none)."""
-        return LSA_LSP_COMMIT_MARGIN if robots == 1 else self.commit_margin
-
-    def _choose(
-        self, problem: AssignmentProblem, step: LSPStep, committed: np.ndarray
-    ) -> np.ndarray:
-        n = step.cost.shape[0]
-        if n == 1:
-            # One robot: MR-LSP is LSP (ref): LSA-LSP's rule and default commitment on
-            # the exact LSP costs; MR-LSP's own margin is for its joint decisions.
-            self.last_step, self.last_picked = step, np.zeros(0, dtype=np.int64)
-            return self._lsp_choose(step, committed, self._commit_margin(1))
-        first = [int(c) for c in dict.fromkeys(committed.tolist()) if c >= 0]
-        ranked = interleave_top(step.cost, step.cost.shape[1])
-        picked = np.array(
-            (first + [int(c) for c in ranked if int(c) not in first])[: self.max_planning_subgoals],
-            dtype=np.int64,
-        )
-        self.last_step, self.last_picked = step, picked
-        if picked.size == 0:
-            return assign_distinct(step.to_frontier + step.to_goal[None, :])
-        props = step.props.subset(picked)
-        if self.correct_low_prob:
-            props = props.low_probability_corrected()
-        seed = (self._seed * 1_000_003 + self._steps) % (2**63)
-        distance = step.to_frontier[:, picked]
-        decision = plan(
-            distance,
-            step.to_goal[picked],
-            step.between[np.ix_(picked, picked)],
-            props,
-            samples=self.samples,
-            exploration=self.exploration,
-            seed=seed,
-        )
-        self.last_decision = decision
-        if not decision.root_actions:
-            return assign_distinct(step.to_frontier + step.to_goal[None, :])
-        position = {int(c): j for j, c in enumerate(picked)}
-        index, kept = choose_root_action(
-            decision.root_actions,
-            decision.values,
-            decision.visits,
-            distance,
-            [position.get(int(c), -1) for c in committed],
-            self.tie_tolerance,
-            self.commit_margin,
-            self.commit_fraction,
-        )
-        action = decision.root_actions[index]
-        if kept:
-            columns = np.array([int(picked[a]) if a >= 0 else -1 for a in action], dtype=np.int64)
-            same = all(
-                int(c) < 0 or int(c) == int(k) for c, k in zip(committed, columns, strict=True)
-            )
-            best = int(np.argmin(np.where(np.isfinite(decision.values), decision.values, np.inf)))
-            self.last_kept_commitment = same and index != best
-            if (columns >= 0).all():
-                return columns
-        targets = [int(picked[a]) for a in action if a >= 0]
-        if not targets:
-            return assign_distinct(step.to_frontier + step.to_goal[None, :])
-        # Re-assign the chosen subgoals (with repeats) by d_i(s) + d_goal(s).
-        optimistic = step.to_frontier + step.to_goal[None, :]
-        columns = np.full(n, -1, dtype=np.int64)
-        cost = optimistic[:, targets]
-        finite = np.isfinite(cost)
-        big = float(np.abs(cost[finite]).sum()) * 2.0 + 1.0 if finite.any() else 1.0
-        rows, cols = linear_sum_assignment(np.where(finite, cost, big))
-        for r, c in zip(rows, cols, strict=True):
-            if finite[r, c]:
-                columns[r] = targets[c]
-        idle = columns < 0
-        if idle.any():
-            fallback = assign_distinct(optimistic)
-            columns[idle] = fallback[idle]
-        return columns
-
-
-class MRLSP100kAgent(MRLSPAgent):
-    """MR-LSP with 100,000 samples per step (the paper's remedy for its 3-robot office run).
-
-    Args:
-        weights: As :class:`MRLSPAgent`.
-        samples: PO-UCT samples per step.
-        **kwargs: The other :class:`MRLSPAgent` arguments.
-    """
-
-    name = "mrlsp_100k"
-
-    def __init__(
-        self, weights: str | os.PathLike[str] | None = None, samples: int = 100_000, **kwargs: Any
-    ) -> None:
-        """As :class:`MRLSPAgent`, with 100,000 samples by default."""
-        super().__init__(weights, samples=samples, **kwargs)
+        super().__init__(rule, inflation_radius_cells)

@@ -5,16 +5,16 @@ extended to a team and to goal-directed navigation. Each robot, in index order, 
 the nearest frontier (robot-to-frontier distance through known free space) that no
 lower-index robot has claimed; when every frontier is claimed (fewer frontiers than
 robots) it takes the nearest one anyway. The goal, unreachable-frontier and blocking
-rules are those of :class:`~agents.optimistic.FrontierPlanner`.
+rules are those of :class:`~agents.frontier_agent.FrontierPlanner`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from agents.optimistic import AssignmentProblem, FrontierAgent
+from agents.frontier_agent import AssignmentProblem, FrontierAgent
 
-__all__ = ["NearestFrontierAgent", "claim_nearest"]
+__all__ = ["NearestFrontierAgent", "claim_nearest", "nearest_rule"]
 
 
 def claim_nearest(distances: np.ndarray) -> np.ndarray:
@@ -42,13 +42,13 @@ def claim_nearest(distances: np.ndarray) -> np.ndarray:
     return result
 
 
-def _nearest_assign(problem: AssignmentProblem) -> np.ndarray:
+def nearest_rule(problem: AssignmentProblem) -> np.ndarray:
     """Nearest unclaimed frontier per robot, in index order (``to_goal`` unused)."""
     return claim_nearest(problem.to_frontier)
 
 
 class NearestFrontierAgent(FrontierAgent):
-    """Greedy nearest-frontier team planner.
+    """Greedy nearest-frontier team planner: a :class:`FrontierAgent` with :func:`nearest_rule`.
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
@@ -57,5 +57,5 @@ class NearestFrontierAgent(FrontierAgent):
     name = "nearest_frontier"
 
     def __init__(self, inflation_radius_cells: float = 1.0) -> None:
-        """Assign by :func:`claim_nearest`."""
-        super().__init__(_nearest_assign, inflation_radius_cells)
+        """Assign by :func:`nearest_rule`."""
+        super().__init__(nearest_rule, inflation_radius_cells)

@@ -8,12 +8,13 @@ Example:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any
 
 from agents.known_map import KnownMapAgent
 from agents.lsa_lsp import LSALSPAgent
-from agents.mrlsp import MRLSP100kAgent, MRLSPAgent
+from agents.mrlsp import MRLSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
@@ -21,14 +22,17 @@ from agents.rl.agent import RLAgent
 
 __all__ = ["PLANNERS", "make_agent", "register_planner"]
 
-#: Factories of the registered planners, by name; ``factory(**kwargs)`` builds one.
+#: Factories of the registered planners, by name; ``factory(**kwargs)`` builds one. A
+#: variant of a planner is an entry with other settings, not a class: ``mrlsp_100k`` is
+#: MR-LSP with 100,000 PO-UCT samples per step (the paper's remedy for its 3-robot
+#: office run).
 PLANNERS: dict[str, Callable[..., Agent]] = {
     "known_map": KnownMapAgent,
     "optimistic": OptimisticAgent,
     "nearest_frontier": NearestFrontierAgent,
     "lsa_lsp": LSALSPAgent,
     "mrlsp": MRLSPAgent,
-    "mrlsp_100k": MRLSP100kAgent,
+    "mrlsp_100k": functools.partial(MRLSPAgent, samples=100_000),
     "rl": RLAgent,
 }
 

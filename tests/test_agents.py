@@ -22,9 +22,9 @@ from agents import (
     make_agent,
     register_planner,
 )
+from agents.assignment import assign_distinct
 from agents.known_map import COST_SLACK_CELLS, COST_SLACK_HIGH, COST_SLACK_LOW
 from agents.nearest_frontier import claim_nearest
-from agents.optimistic import assign_distinct
 from mrlsp_env import grid, maze_v0, office_v0, sensing
 from mrlsp_env.maps import maze, office
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from agents.assignment import assign_distinct
 from agents.commitment import (
     Commitments,
     LimitCycleWatchdog,
@@ -20,9 +21,10 @@ from agents.commitment import (
     frontier_parents,
     lsp_choice,
 )
-from agents.lsa_lsp import LSALSPAgent, SubgoalPropertyCache
+from agents.frontier_agent import AssignmentProblem
+from agents.learned import SubgoalPropertyCache
+from agents.lsa_lsp import LSALSPAgent
 from agents.mrlsp import MRLSPAgent
-from agents.optimistic import AssignmentProblem, assign_distinct
 from agents.protocol import TaskInfo
 from mrlsp_env import office_v0
 from mrlsp_env.maps.office import OfficeConfig
@@ -293,7 +295,7 @@ def test_bad_commitment_settings():
 
 
 def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
-    from agents.lsa_lsp import LSPStep
+    from agents.learned import LSPStep
     from agents.lsp import SubgoalProps
 
     # Robot 0 committed to 1, robot 1 to 2. Best assignment: 0->0, 1->2 (total 30).
@@ -303,11 +305,11 @@ def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
     agent = LSALSPAgent(estimator=ConstantEstimator())
     committed = np.array([1, 2])
     # Keeping costs 34: kept with a margin of 5, left with 3; no margin: the best.
-    assert agent._lsp_choose(step, committed, 5.0).tolist() == [1, 2]
-    assert agent._lsp_choose(step, committed, 3.0).tolist() == [0, 2]
-    assert agent._lsp_choose(step, committed, None).tolist() == [0, 2]
+    assert agent.lsp_choose(step, committed, 5.0).tolist() == [1, 2]
+    assert agent.lsp_choose(step, committed, 3.0).tolist() == [0, 2]
+    assert agent.lsp_choose(step, committed, None).tolist() == [0, 2]
     # One robot committed, the other assigned among the remaining columns.
-    assert agent._lsp_choose(step, np.array([1, -1]), 5.0).tolist() == [1, 2]
+    assert agent.lsp_choose(step, np.array([1, -1]), 5.0).tolist() == [1, 2]
 
 
 def test_one_robot_mrlsp_ignores_its_joint_margin_and_decides_as_lsa_lsp():

@@ -1,0 +1,242 @@
+"""The frontier agent: one team planner that a rule for assigning frontiers configures.
+
+Every planner here except the known-map oracle and the RL policy is a
+:class:`FrontierAgent` with its own *assignment rule* (DESIGN.md section 6): optimistic
+(:mod:`agents.optimistic`), nearest frontier (:mod:`agents.nearest_frontier`) and the
+learned planners LSA-LSP and MR-LSP (:mod:`agents.learned`: a rule that also holds an
+estimator of subgoal properties). What they share lives here, in
+:class:`FrontierPlanner`: frontiers no robot can reach, or from which the goal cannot be
+reached, are dropped; once the goal is seen (known free and reachable through known free
+cells) every robot drives to it; with no frontiers left every robot drives to the goal
+optimistically (through unknown space). A frontier that a robot assigned to it cannot get
+any closer to (the navigation layer's "stay": e.g. unknown cells behind a wall corner that
+no scan reveals and no move reaches) is *blocked* while its cells are unchanged, and the
+team is assigned again without it, so no robot waits forever in front of it.
+
+A rule is a callable ``rule(problem: AssignmentProblem) -> int64[n]`` (the frontier column
+of each robot, -1 for none). A rule with state may also have ``reset(task, seed)``
+(called at the start of each episode), ``needs_camera`` and ``stats``; the agent offers
+them, and the rule's other public attributes (a learned rule's ``last_props``, ...), as
+its own.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from agents.navigation import Navigator, Target, TeamView, goal_seen, team_view
+from agents.protocol import TaskInfo
+from mrlsp_env.maps.world import World
+
+__all__ = ["AssignRule", "AssignmentProblem", "FrontierAgent", "FrontierPlanner"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class AssignmentProblem:
+    """What an assignment rule sees in one step: the candidate frontiers and distances.
+
+    Attributes:
+        view: The team state.
+        observations: The step's observations (learned planners read the panoramas).
+        frontiers: The ``m`` candidate frontiers (reachable, not blocked), with stable ids.
+        to_frontier: ``float64[n, m]`` robot -> frontier distances [cells].
+        to_goal: ``float64[m]`` frontier -> goal distances through unknown space [cells].
+        all_frontiers: Every frontier of the team map this step (candidates or not).
+        previous_frontiers: Every frontier of the previous planning step (for lineage,
+            :func:`agents.commitment.frontier_parents`).
+        step: The episode's step (0 first); a rule is called again in the same step
+            when a frontier it chose turned out to be blocked.
+    """
+
+    view: TeamView
+    observations: Mapping[str, Mapping[str, Any]]
+    frontiers: Sequence[Any]
+    to_frontier: np.ndarray
+    to_goal: np.ndarray
+    all_frontiers: Sequence[Any] = ()
+    previous_frontiers: Sequence[Any] = ()
+    step: int = 0
+
+
+#: An assignment rule: ``problem -> int64[n]`` the frontier column of each robot
+#: (-1: no frontier for that robot).
+AssignRule = Callable[[AssignmentProblem], np.ndarray]
+
+
+class FrontierPlanner:
+    """Frontier bookkeeping and driving shared by the frontier planners (composition).
+
+    Args:
+        task: The task description.
+        assign: The planner's assignment rule (called once or more per step: again
+            without the frontiers that turned out to be blocked).
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+    """
+
+    def __init__(self, task: TaskInfo, assign: AssignRule, inflation_radius_cells: float) -> None:
+        """Start an episode's bookkeeping (a fresh frontier tracker)."""
+        from mrlsp_env import subgoals
+
+        self.task = task
+        self.navigator = Navigator(task, inflation_radius_cells)
+        self._assign = assign
+        self._tracker = subgoals.FrontierTracker()
+        self._subgoals = subgoals
+        self.blocked: set[int] = set()
+        self.previous_frontiers: list[Any] = []
+        self.last_assignment: dict[str, int | None] = {}
+        self.last_candidates: tuple[int, ...] = ()
+        #: Calls of :meth:`act` so far this episode (the rule sees it as
+        #: :attr:`AssignmentProblem.step`).
+        self.steps = 0
+
+    def act(self, observations: dict[str, dict]) -> dict[str, int]:
+        """Plan targets for the team and drive every robot one step toward its own."""
+        try:
+            return self._act(observations)
+        finally:
+            self.steps += 1
+
+    def _act(self, observations: dict[str, dict]) -> dict[str, int]:
+        view = team_view(observations, self.task)
+        if goal_seen(self.navigator, view):
+            targets = [Target.goal(view.goal_cell, through_unknown=False)] * len(view.agents)
+            self.last_candidates = ()
+            return self._drive(view, targets)
+        frontiers = list(self._tracker.update(view.known))
+        previous, self.previous_frontiers = self.previous_frontiers, frontiers
+        self.blocked &= {int(f.id) for f in frontiers}
+        to_frontier = np.zeros((len(view.agents), len(frontiers)))
+        to_goal = np.zeros(len(frontiers))
+        if frontiers:
+            dist = self._subgoals.subgoal_distances(
+                view.known, view.cells, frontiers, view.goal_cell
+            )
+            to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
+            to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)
+        reachable = np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
+        while True:
+            open_ids = np.array([int(f.id) not in self.blocked for f in frontiers], dtype=bool)
+            keep = np.flatnonzero(reachable & open_ids)
+            self.last_candidates = tuple(int(frontiers[s].id) for s in keep)
+            problem = AssignmentProblem(
+                view=view,
+                observations=observations,
+                frontiers=[frontiers[s] for s in keep],
+                to_frontier=to_frontier[:, keep],
+                to_goal=to_goal[keep],
+                all_frontiers=frontiers,
+                previous_frontiers=previous,
+                step=self.steps,
+            )
+            columns = self._assign(problem)
+            targets = [
+                Target.goal(view.goal_cell, through_unknown=True)
+                if s < 0
+                else Target(
+                    np.asarray(frontiers[keep[s]].cells, dtype=np.int64),
+                    False,
+                    int(frontiers[keep[s]].id),
+                )
+                for s in columns
+            ]
+            actions = self._drive(view, targets)
+            stuck = {
+                t.frontier_id
+                for t, agent in zip(targets, view.agents, strict=True)
+                if t.frontier_id is not None and actions[agent] == self.task.stay_action
+            }
+            if not stuck:
+                return actions
+            _log.debug("frontiers %s cannot be approached; blocking them", sorted(stuck))
+            self.blocked |= stuck
+
+    def _drive(self, view: TeamView, targets: list[Target]) -> dict[str, int]:
+        self.last_assignment = {
+            agent: target.frontier_id for agent, target in zip(view.agents, targets, strict=True)
+        }
+        return self.navigator.drive(view, targets)
+
+
+class FrontierAgent:
+    """A team planner that assigns robots to frontiers by ``rule`` and drives them there.
+
+    Attributes:
+        name: The registry name (``"frontier"`` unless given).
+        rule: The assignment rule.
+        last_assignment: ``{agent: frontier id}`` of the last :meth:`act` call; ``None``
+            for a robot heading for the goal.
+
+    Args:
+        rule: ``AssignmentProblem -> int64[n]`` the frontier column of each robot
+            (-1: none); see the module docstring for what else a rule may offer.
+        inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+        name: Registry name of the planner.
+    """
+
+    name = "frontier"
+    uses_true_world = False
+
+    def __init__(
+        self, rule: AssignRule, inflation_radius_cells: float = 1.0, name: str | None = None
+    ) -> None:
+        """Store the settings; :meth:`reset` prepares an episode."""
+        self.rule = rule
+        self.inflation_radius_cells = float(inflation_radius_cells)
+        if name is not None:
+            self.name = name
+        self._planner: FrontierPlanner | None = None
+
+    def __getattr__(self, attribute: str) -> Any:
+        """The rule's public attributes (``last_props``, ``samples``, ...) as the agent's."""
+        rule = self.__dict__.get("rule")
+        if rule is None or attribute.startswith("_"):
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {attribute!r}")
+        try:
+            return getattr(rule, attribute)
+        except AttributeError:
+            raise AttributeError(
+                f"{type(self).__name__!r} object has no attribute {attribute!r}"
+            ) from None
+
+    @property
+    def needs_camera(self) -> bool:
+        """Whether the rule reads panoramas (the runner then turns the camera on)."""
+        return bool(getattr(self.rule, "needs_camera", False))
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """The rule's episode statistics (empty for a rule without any)."""
+        return dict(getattr(self.rule, "stats", None) or {})
+
+    def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
+        """Start an episode (``world`` must be None: the planner sees only observations)."""
+        if world is not None:
+            raise ValueError(f"{type(self).__name__} sees only observations; pass world=None")
+        reset = getattr(self.rule, "reset", None)
+        if reset is not None:
+            reset(task, seed)
+        self._planner = FrontierPlanner(task, self.rule, self.inflation_radius_cells)
+
+    @property
+    def last_assignment(self) -> dict[str, int | None]:
+        """``{agent: frontier id}`` chosen by the last :meth:`act` (``None``: the goal)."""
+        return {} if self._planner is None else dict(self._planner.last_assignment)
+
+    @property
+    def last_candidates(self) -> tuple[int, ...]:
+        """Ids of the frontiers the last :meth:`act` assigned among (empty: goal seen)."""
+        return () if self._planner is None else self._planner.last_candidates
+
+    def act(self, observations: dict[str, dict]) -> dict[str, int]:
+        """Assign robots to frontiers (or the goal once seen) and move each one."""
+        if self._planner is None:
+            raise RuntimeError("call reset(task) before act()")
+        return self._planner.act(observations)
