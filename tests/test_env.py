@@ -277,3 +277,42 @@ def test_every_info_value_is_numeric_from_reset_on(kind):
             for key, value in info.items():
                 assert isinstance(value, bool | int | float), (key, value)
     assert seen[0]["robot_0"]["cost_m"] == math.inf
+
+
+@pytest.mark.parametrize("world", ["office", "maze"])
+def test_state_is_the_documented_global_state(world):
+    from agents.navigation import team_view
+    from agents.protocol import TaskInfo
+    from mrlsp_env.envs.navigation import STATE_CHANNELS
+
+    env = mrlsp_env.make(world, small=True, num_robots=3, camera=False)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.state()
+    observations, _ = env.reset(seed=2003)
+    task = TaskInfo.from_env(env)
+    rng = np.random.default_rng(0)
+    for step in range(12):
+        state = env.state()
+        assert state.dtype == np.int8 and env.state_space.contains(state)
+        assert STATE_CHANNELS == ("known", "occupancy", "robots", "goal")
+        view = team_view(observations, task)
+        np.testing.assert_array_equal(state[0], observations["robot_0"]["map"])
+        np.testing.assert_array_equal(state[1], env.world.occupancy)
+        counts = np.zeros_like(state[2])
+        for r, c in view.cells:
+            counts[r, c] += 1
+        np.testing.assert_array_equal(state[2], counts)
+        if step == 0:  # the team starts together: one cell holds all three
+            assert state[2].max() == 3
+        assert state[3].sum() == 1 and state[3][view.goal_cell] == 1
+        if not env.agents:
+            break
+        actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
+        observations, *_ = env.step(actions)
+
+
+def test_render_without_a_render_mode_warns_and_returns_none():
+    env = mrlsp_env.make("maze", small=True, camera=False)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None

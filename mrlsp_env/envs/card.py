@@ -67,6 +67,17 @@ Termination:
     wrappers that build specs from the first infos work; nothing depends on wall-clock
     time.
 
+Global state:
+    ``env.state()`` (PettingZoo's hook for centralised training, e.g. a MAPPO critic) is
+    ``int8[4, rows, cols]`` in ``env.state_space``: the team map, the true occupancy
+    (privileged: for a critic, never for a policy that acts), the number of robots in
+    each cell, and the goal cell (``mrlsp_env.envs.navigation.STATE_CHANNELS``).
+
+Rendering:
+    ``render_mode="rgb_array"`` returns the frame of the true map, the robots' trails
+    and their panoramas; ``"human"`` shows it. ``render()`` without a render mode warns
+    and returns ``None``, as in Gymnasium and PettingZoo.
+
 Arguments:
     ``num_robots=1``, ``max_cycles=2500``, ``step_cells=1.8``, ``num_headings=16``,
     ``goal_radius_steps=3.0``, ``max_distance_cells=4000``, ``laser_beams=1024``,
@@ -90,6 +101,9 @@ Version History:
     (part of every world fingerprint, and stored with data sets, weights and policies,
     which refuse worlds of another version).
 
+    * v0, ``state()`` and ``state_space`` added; ``render()`` without a render mode warns
+      and returns ``None`` (it raised). Worlds and episodes unchanged (golden record,
+      ``tests/golden/``).
     * v0, infos: ``cost_m`` is ``inf`` (was ``None``) until a robot reaches the goal, so
       every info value is numeric from ``reset`` on (both worlds).
     * v0, office generator 2: the floorplans follow the reference generator "office2"
@@ -103,6 +117,9 @@ Version History:
 """,
     "maze": """
 Version History:
+    * v0, ``state()`` and ``state_space`` added; ``render()`` without a render mode warns
+      and returns ``None`` (it raised). Worlds and episodes unchanged (golden record,
+      ``tests/golden/``).
     * v0, infos: ``cost_m`` is ``inf`` (was ``None``) until a robot reaches the goal, so
       every info value is numeric from ``reset`` on (both worlds).
     * v0, maze generator 1: first release.

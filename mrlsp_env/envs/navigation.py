@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
 from mrlsp_env.envs.config import RENDER_MODES, NavConfig
@@ -58,6 +58,10 @@ def _opencv_window(title: str) -> Callable[[np.ndarray], None]:
         cv2.waitKey(1)
 
     return show
+
+
+#: The channels of :meth:`NavigationEnv.state`, in order.
+STATE_CHANNELS: tuple[str, ...] = ("known", "occupancy", "robots", "goal")
 
 
 class NavigationEnv(ParallelEnv):
@@ -133,6 +137,12 @@ class NavigationEnv(ParallelEnv):
         self._observation_space = self._build_observation_space(rows, cols)
         self._action_space = spaces.Discrete(self.cfg.num_actions)
         self.observation_spaces = {a: self._observation_space for a in self.possible_agents}
+        low = np.zeros((len(STATE_CHANNELS), rows, cols), np.int8)
+        low[0] = -1
+        high = np.ones((len(STATE_CHANNELS), rows, cols), np.int8)
+        high[2] = n
+        #: The space of :meth:`state` (PettingZoo's global-state hook).
+        self.state_space = spaces.Box(low, high, dtype=np.int8)
         self.action_spaces = {a: self._action_space for a in self.possible_agents}
         self._rng = np.random.default_rng()
         self._world: World | None = None
@@ -187,9 +197,39 @@ class NavigationEnv(ParallelEnv):
             raise RuntimeError("call reset() first")
         return self._world
 
+    def state(self) -> np.ndarray:
+        """The global state, for centralised training (a MAPPO critic, QMIX's mixer).
+
+        Returns:
+            ``int8[4, rows, cols]`` in :attr:`state_space`, channels
+            :data:`STATE_CHANNELS`: ``known``, the team's map (-1 unknown, 0 free,
+            1 occupied, as in the observations); ``occupancy``, the true map (0 free,
+            1 occupied: privileged, for a critic only, never for a policy that acts);
+            ``robots``, how many robots stand in each cell (the cell that holds a
+            position, as planners round it); ``goal``, 1 in the goal's cell.
+
+        Raises:
+            RuntimeError: before :meth:`reset`.
+        """
+        state, world = self.sim_state, self.world
+        rows, cols = state.known.shape
+        out = np.zeros((len(STATE_CHANNELS), rows, cols), np.int8)
+        out[0] = state.known
+        out[1] = world.occupancy
+        cells = np.floor(np.asarray(state.positions) + 0.5).astype(np.int64)
+        cells[:, 0] = cells[:, 0].clip(0, rows - 1)
+        cells[:, 1] = cells[:, 1].clip(0, cols - 1)
+        np.add.at(out[2], (cells[:, 0], cells[:, 1]), 1)
+        goal = (
+            int(np.clip(np.floor(world.goal.y / world.resolution_m + 0.5), 0, rows - 1)),
+            int(np.clip(np.floor(world.goal.x / world.resolution_m + 0.5), 0, cols - 1)),
+        )
+        out[3][goal] = 1
+        return out
+
     @property
     def sim_state(self) -> SimState:
-        """The current simulation state (``state()`` is PettingZoo's global-state hook)."""
+        """The current simulation state (:meth:`state` is PettingZoo's global-state array)."""
         if self._state is None:
             raise RuntimeError("call reset() first")
         return self._state
@@ -379,11 +419,17 @@ class NavigationEnv(ParallelEnv):
     # ---- rendering -------------------------------------------------------------------
 
     def render(self) -> np.ndarray | None:
-        """Return (``"rgb_array"``) or show (``"human"``) a frame of the current state."""
+        """Return (``"rgb_array"``) or show (``"human"``) a frame of the current state.
+
+        Without a render mode it warns and returns ``None``, as Gymnasium's and
+        PettingZoo's environments do.
+        """
         if self.render_mode is None:
-            raise RuntimeError(
-                "render() needs a render_mode: create the env with render_mode='rgb_array'"
+            logger.warn(
+                "You are calling render() without a render_mode; create the env with "
+                "render_mode='rgb_array' (frames) or 'human' (a window)"
             )
+            return None
         from mrlsp_env.envs.rendering import render_frame
 
         panoramas = self._panoramas if self.cfg.camera else None
