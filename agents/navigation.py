@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents.protocol import TaskInfo
-from mrlsp_env import grid
+from mrlsp_env import grid, sensing
 from mrlsp_env.maps.world import FREE, OCCUPIED
 
 __all__ = [
@@ -146,8 +146,7 @@ class Navigator:
         """Precompute the end-point offsets of the moves."""
         self.task = task
         self.inflation_radius_cells = float(inflation_radius_cells)
-        headings = 2.0 * np.pi * np.arange(task.num_headings) / task.num_headings
-        self._steps = task.step_cells * np.column_stack([np.sin(headings), np.cos(headings)])
+        self._steps = sensing.move_offsets(task.step_cells, task.num_headings)
         self._map: np.ndarray | None = None
         self._inflated: np.ndarray | None = None
         self._fields: dict[tuple[bytes, bool], tuple[np.ndarray, np.ndarray]] = {}

@@ -57,6 +57,7 @@ __all__ = [
     "action_masks",
     "depth_shade",
     "move",
+    "move_offsets",
     "segment_cells",
     "segment_clear",
 ]
@@ -486,6 +487,28 @@ class Camera:
 # Motion.
 
 
+def move_offsets(step_cells: float = 1.8, num_headings: int = 16) -> np.ndarray:
+    """The displacement of each move of the motion model (what :func:`move` adds).
+
+    The one source of the move geometry outside the simulator: planners that look ahead
+    (the navigation layer, the RL observations) take their offsets from here, so that
+    they cannot drift from what a move does.
+
+    Args:
+        step_cells: Step length [cells].
+        num_headings: Number of headings.
+
+    Returns:
+        ``float64[num_headings, 2]``: row ``a`` is ``step_cells * (sin, cos)`` of
+        ``2 pi a / num_headings``, the ``(row, col)`` displacement of action ``a``
+        [cells] ("stay", action ``num_headings``, moves nothing and has no row).
+    """
+    step = _real("step_cells", step_cells)
+    count = _integer("num_headings", num_headings, 1)
+    headings = 2.0 * np.pi * np.arange(count) / count
+    return step * np.column_stack([np.sin(headings), np.cos(headings)])
+
+
 def move(
     occupancy: np.ndarray,
     positions: Any,
@@ -496,7 +519,8 @@ def move(
     """Move every robot by one action of the holonomic motion model.
 
     Action ``a < num_headings`` moves ``step_cells`` in direction
-    ``2 pi a / num_headings``; action ``num_headings`` stays. A move is blocked (the
+    ``2 pi a / num_headings`` (by :func:`move_offsets`); action ``num_headings`` stays.
+    A move is blocked (the
     robot stays put and travels 0) unless every cell of its segment is inside the grid
     and free (value 0) in ``occupancy``, with the motion corner rule. Robots do not
     collide with each other.

@@ -525,16 +525,17 @@ def test_shipped_policy_loads_and_acts_legally(world):
     assert again.act(obs) == agent.act(obs)
 
 
-def test_rl_agent_sees_what_the_env_view_sees_at_another_step_length():
+@pytest.mark.parametrize("step_cells", [1.5, 2.5])
+def test_rl_agent_sees_what_the_env_view_sees_at_another_step_length(step_cells):
     # The agent's features (goal progress per move) must use the env's step length, as
     # RobotView.from_env does; a default 1.8 would be silently wrong here.
-    env = small_env("office", num_robots=1, camera=True, step_cells=2.5)
+    env = small_env("office", num_robots=1, camera=True, step_cells=step_cells)
     obs, _ = env.reset(seed=1004)
     agent = make_agent("rl")
     agent.reset(TaskInfo.from_env(env), seed=1004)
     agent.act(obs)
     reference = RobotView.from_env(env, agent._file.observation)
-    assert agent._view.step_cells == reference.step_cells == 2.5
+    assert agent._view.step_cells == reference.step_cells == step_cells
     ours, theirs = agent._view.process(obs), reference.process(obs)
     for key in theirs["robot_0"]:
         np.testing.assert_array_equal(ours["robot_0"][key], theirs["robot_0"][key])

@@ -620,3 +620,20 @@ def test_raw_binding_errors_are_specific():
         _core.action_masks(grid, np.zeros((1, 2)), 1.0, -2)
     with pytest.raises(ValueError, match="num_beams"):
         _core.Laser(-1, 3.0)
+
+
+@pytest.mark.parametrize(("step_cells", "num_headings"), [(1.8, 16), (1.5, 8), (2.5, 12)])
+def test_move_offsets_are_what_a_free_move_does(step_cells, num_headings):
+    offsets = sensing.move_offsets(step_cells, num_headings)
+    assert offsets.shape == (num_headings, 2)
+    free = np.zeros((41, 41), np.int8)
+    start = np.full((num_headings, 2), 20.0)
+    moved, travelled = sensing.move(
+        free, start, np.arange(num_headings), step_cells=step_cells, num_headings=num_headings
+    )
+    np.testing.assert_allclose(moved - start, offsets, atol=1e-12)
+    np.testing.assert_allclose(travelled, step_cells)
+    # By hand: heading 0 is +col (x), a quarter turn is +row (y).
+    np.testing.assert_allclose(offsets[0], [0.0, step_cells], atol=1e-12)
+    if num_headings % 4 == 0:
+        np.testing.assert_allclose(offsets[num_headings // 4], [step_cells, 0.0], atol=1e-12)

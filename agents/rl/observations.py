@@ -54,7 +54,7 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 
-from mrlsp_env import grid
+from mrlsp_env import grid, sensing
 from mrlsp_env.maps.common import check_positive_int
 
 __all__ = ["MAP_CHANNELS", "ObservationConfig", "RobotView", "robot_index"]
@@ -162,8 +162,7 @@ class RobotView:
         self.resolution_m = float(resolution_m)
         self.num_actions = int(num_actions)
         self.step_cells = float(step_cells)
-        angles = 2 * np.pi * np.arange(self.num_actions - 1) / (self.num_actions - 1)
-        self._moves = self.step_cells * np.column_stack([np.sin(angles), np.cos(angles)])
+        self._moves = sensing.move_offsets(self.step_cells, self.num_actions - 1)
         if config.panorama:
             if camera_shape is None:
                 raise ValueError(
