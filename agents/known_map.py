@@ -45,6 +45,7 @@ class KnownMapAgent:
 
     name = "known_map"
     uses_true_world = True
+    needs_camera = False
 
     def __init__(self, inflation_radius_cells: float = 1.0) -> None:
         """Store the settings; :meth:`reset` prepares an episode."""
@@ -52,6 +53,11 @@ class KnownMapAgent:
         self._task: TaskInfo | None = None
         self._navigator: Navigator | None = None
         self._world_map: np.ndarray | None = None
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """No episode statistics."""
+        return {}
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
         """Start an episode on ``world`` (required: this planner sees the true map)."""

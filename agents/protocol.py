@@ -75,21 +75,18 @@ class TaskInfo:
 
         Args:
             env: A :class:`~mrlsp_env.envs.navigation.NavigationEnv`, possibly wrapped
-                (``env.unwrapped`` is used when present).
+                (``env.unwrapped`` is used when present); its public ``task_spec``.
         """
-        base = getattr(env, "unwrapped", env)
-        cfg = base.cfg
-        agents = tuple(base.possible_agents)
-        map_shape = tuple(int(s) for s in base.observation_space(agents[0])["map"].shape)
+        spec = getattr(env, "unwrapped", env).task_spec
         return cls(
-            agents=agents,
-            num_headings=int(cfg.num_headings),
-            step_cells=float(cfg.step_cells),
-            resolution_m=float(base.world_config.resolution_m),
-            map_shape=map_shape,  # type: ignore[arg-type]
-            num_robots=len(agents),
-            goal_radius_cells=float(cfg.goal_radius_steps * cfg.step_cells),
-            world_kind=getattr(base, "world_kind", None),
+            agents=tuple(spec["agents"]),
+            num_headings=int(spec["num_headings"]),
+            step_cells=float(spec["step_cells"]),
+            resolution_m=float(spec["resolution_m"]),
+            map_shape=tuple(spec["map_shape"]),  # type: ignore[arg-type]
+            num_robots=len(spec["agents"]),
+            goal_radius_cells=float(spec["goal_radius_cells"]),
+            world_kind=spec.get("world_kind"),
         )
 
 
@@ -102,10 +99,20 @@ class Agent(Protocol):
         uses_true_world: True only for oracles; the runner passes the true
             :class:`~mrlsp_env.maps.world.World` to ``reset`` of those agents alone,
             and every other planner sees nothing but observations.
+        needs_camera: True if the planner reads the ``panorama`` observations; the
+            runner turns the env's camera on only for those planners.
+        stats: Episode statistics the runner stores with the episode's record
+            (``planner_stats``), ``{name: number}``; empty if the planner keeps none.
     """
 
     name: str
     uses_true_world: bool
+    needs_camera: bool
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """Episode statistics (numbers by name) since the last ``reset``."""
+        ...
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
         """Start an episode.

@@ -314,3 +314,21 @@ def test_run_planner_example(tmp_path):
     )
     assert "cost" in result.stdout and "steps" in result.stdout
     assert out.stat().st_size > 0
+
+
+def test_task_info_comes_from_the_env_public_task_spec():
+    env = office_v0.parallel_env(
+        world_config=office.OfficeConfig.small(), camera=False, num_robots=2, step_cells=1.5
+    )
+    spec = env.task_spec
+    task = TaskInfo.from_env(env)
+    assert spec["camera"] is False and spec["world_kind"] == "office"
+    assert task.agents == spec["agents"] == ("robot_0", "robot_1")
+    assert task.step_cells == 1.5 and task.goal_radius_cells == 3.0 * 1.5
+    assert task.map_shape == env.observation_space("robot_0")["map"].shape
+    assert task.resolution_m == office.OfficeConfig.small().resolution_m
+    # Every registered planner offers the whole protocol, the runner's reads included.
+    for name in PLANNERS:
+        agent = make_agent(name)
+        assert isinstance(agent, Agent)
+        assert isinstance(agent.needs_camera, bool) and isinstance(agent.stats, dict)

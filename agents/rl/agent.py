@@ -68,6 +68,11 @@ class RLAgent:
             return bool(self._file.observation.panorama)
         return True
 
+    @property
+    def stats(self) -> dict[str, float]:
+        """No episode statistics."""
+        return {}
+
     def _policy_for(self, task: TaskInfo) -> Any:
         from agents.rl.policy import load_policy
 

@@ -197,6 +197,30 @@ class NavigationEnv(ParallelEnv):
             raise RuntimeError("call reset() first")
         return self._world
 
+    @property
+    def task_spec(self) -> dict[str, Any]:
+        """The public facts of the task, what a planner may know before it observes.
+
+        Returns:
+            ``agents`` (``possible_agents``, in robot-index order), ``num_headings``
+            (action ``num_headings`` is "stay"), ``step_cells`` (one move [cells]),
+            ``resolution_m``, ``map_shape`` (``(rows, cols)``), ``goal_radius_cells``
+            (a robot this close to the goal with a clear line has reached it),
+            ``world_kind`` and ``camera`` (whether observations hold panoramas).
+            Planners build their :class:`agents.protocol.TaskInfo` from it.
+        """
+        rows, cols = self._observation_space["map"].shape
+        return {
+            "agents": tuple(self.possible_agents),
+            "num_headings": int(self.cfg.num_headings),
+            "step_cells": float(self.cfg.step_cells),
+            "resolution_m": float(self.world_config.resolution_m),
+            "map_shape": (int(rows), int(cols)),
+            "goal_radius_cells": float(self._sim.goal_radius_cells),
+            "world_kind": self.world_kind,
+            "camera": bool(self.cfg.camera),
+        }
+
     def state(self) -> np.ndarray:
         """The global state, for centralised training (a MAPPO critic, QMIX's mixer).
 
