@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning._progress import progress_bar
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.learning.labels import LABEL_FIELDS, subgoal_labels
+from mrlsp_env.progress import progress_bar
 
 __all__ = [
     "DRIVERS",

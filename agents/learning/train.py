@@ -31,12 +31,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.learning._progress import progress_bar
 from agents.learning.checkpoint import save_checkpoint
 from agents.learning.estimator import images_to_tensor
 from agents.learning.generate import MANIFEST_FILE, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
+from mrlsp_env.progress import progress_bar
 
 __all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
 

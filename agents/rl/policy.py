@@ -24,13 +24,13 @@ import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from agents.learning.checkpoint import (
+from agents.rl.observations import ObservationConfig, RobotView
+from agents.weights_file import (
     CheckpointError,
     read_weights_file,
     world_header,
     write_weights_file,
 )
-from agents.rl.observations import ObservationConfig, RobotView
 
 __all__ = [
     "NavFeaturesExtractor",
