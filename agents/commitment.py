@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+from mrlsp_env.checks import check_int
+
 __all__ = [
     "DEFAULT_COMMIT_FRACTION",
     "DEFAULT_COMMIT_MARGIN",
@@ -317,8 +319,7 @@ class LimitCycleWatchdog:
 
     def __init__(self, window: int = 8) -> None:
         """Start with no history."""
-        if isinstance(window, bool) or not isinstance(window, int) or window < 2:
-            raise ValueError(f"window must be an integer >= 2 [steps], got {window!r}")
+        check_int("window", window, 2, unit="steps")
         self.window = window
         self.triggers = 0
         self.frozen: dict[str, int] | None = None

@@ -36,6 +36,7 @@ from agents.frontier_agent import AssignmentProblem
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.lsp import SubgoalProps, lsp_costs, select_subgoals
 from agents.protocol import TaskInfo
+from mrlsp_env.checks import check_flag, check_int, check_number
 
 __all__ = [
     "LSA_LSP_COMMIT_MARGIN",
@@ -273,42 +274,22 @@ class LearnedRule:
         p_logit_bias: float = 0.0,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
-        for name, flag in (("correct_low_prob", correct_low_prob), ("lineage", lineage)):
-            if not isinstance(flag, bool):
-                raise TypeError(f"{name} must be True or False, got {flag!r}")
-        if isinstance(max_subgoals, bool) or not isinstance(max_subgoals, int) or max_subgoals < 1:
-            raise ValueError(f"max_subgoals must be a positive integer, got {max_subgoals!r}")
+        check_flag("correct_low_prob", correct_low_prob)
+        check_flag("lineage", lineage)
+        check_int("max_subgoals", max_subgoals, 1)
         for name, value in (
             ("tie_tolerance", tie_tolerance),
             ("commit_margin", commit_margin),
             ("commit_fraction", commit_fraction),
             ("min_exploration_cost", min_exploration_cost),
         ):
-            if value is not None and (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not np.isfinite(value)
-                or value < 0
-            ):
-                raise ValueError(
-                    f"{name} must be None or a finite number >= 0 [cells], got {value!r}"
-                )
+            if value is not None:
+                check_number(name, value, 0, unit="cells")
         if watchdog_window is not None:
             LimitCycleWatchdog(watchdog_window)  # checks it
-        if reestimate_ratio is not None and (
-            isinstance(reestimate_ratio, bool)
-            or not isinstance(reestimate_ratio, int | float)
-            or not 0 < reestimate_ratio < 1
-        ):
-            raise ValueError(
-                f"reestimate_ratio must be None or a number in (0, 1), got {reestimate_ratio!r}"
-            )
-        if (
-            isinstance(p_logit_bias, bool)
-            or not isinstance(p_logit_bias, int | float)
-            or not np.isfinite(p_logit_bias)
-        ):
-            raise ValueError(f"p_logit_bias must be a finite number, got {p_logit_bias!r}")
+        if reestimate_ratio is not None:
+            check_number("reestimate_ratio", reestimate_ratio, above=0, below=1)
+        check_number("p_logit_bias", p_logit_bias)
         self.choice = choice
         self.label = label
         self.weights = weights

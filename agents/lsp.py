@@ -44,13 +44,13 @@ Example:
 from __future__ import annotations
 
 import dataclasses
-import numbers
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from mrlsp_env import _core
+from mrlsp_env.checks import check_int
 
 __all__ = [
     "DEFAULT_PROB_CUTOFF",
@@ -96,11 +96,7 @@ def _float_matrix(name: str, values: Any, shape: tuple[int | None, int]) -> np.n
 
 
 def _count(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {value}")
-    return int(value)
+    return check_int(name, value, minimum)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

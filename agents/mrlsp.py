@@ -53,6 +53,7 @@ from agents.commitment import (
 from agents.frontier_agent import AssignmentProblem, FrontierAgent
 from agents.learned import LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
+from mrlsp_env.checks import check_int
 
 __all__ = ["MRLSPAgent", "MRLSPChoice", "interleave_top"]
 
@@ -103,9 +104,8 @@ class MRLSPChoice:
         max_planning_subgoals: int = 7,
     ) -> None:
         """Check and store the settings."""
-        for name, value in (("samples", samples), ("max_planning_subgoals", max_planning_subgoals)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        check_int("samples", samples, 1)
+        check_int("max_planning_subgoals", max_planning_subgoals, 1)
         self.samples = samples
         self.exploration = float(exploration)
         self.max_planning_subgoals = max_planning_subgoals

@@ -33,8 +33,6 @@ Example:
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from collections.abc import Sequence
 from typing import Any
 
@@ -42,6 +40,7 @@ import numpy as np
 
 from agents.lsp import SubgoalProps, _core_props, _count, _float_matrix
 from mrlsp_env import _core
+from mrlsp_env.checks import check_number
 
 __all__ = [
     "DEFAULT_EXPLORATION",
@@ -165,10 +164,7 @@ def plan(
     seed = _count("seed", seed, 0)
     if seed >= 2**64:
         raise ValueError(f"seed must be < 2**64, got {seed}")
-    if isinstance(exploration, bool) or not isinstance(exploration, numbers.Real):
-        raise TypeError(f"exploration must be a real number [cells], got {exploration!r}")
-    if not (math.isfinite(exploration) and exploration >= 0):
-        raise ValueError(f"exploration must be finite and >= 0 [cells], got {exploration}")
+    exploration = check_number("exploration", exploration, 0, unit="cells")
     action, actions, visits, values, nodes, tree_bytes = _core.mrlsp_plan(
         *arrays, samples, float(exploration), seed
     )

@@ -30,6 +30,8 @@ import signal
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
+from mrlsp_env.checks import check_int
+
 __all__ = ["BACKENDS", "RAY_INSTALL_HINT", "check_backend", "map_unordered"]
 
 log = logging.getLogger(__name__)
@@ -58,8 +60,7 @@ def check_backend(backend: str, workers: int, address: str | None) -> None:
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; allowed: {list(BACKENDS)}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        raise ValueError(f"workers must be >= 0, got {workers!r}")
+    check_int("workers", workers, 0)
     if address is not None and backend != "ray":
         raise ValueError(f"address {address!r} needs backend 'ray', got backend {backend!r}")
     if backend == "ray" and importlib.util.find_spec("ray") is None:

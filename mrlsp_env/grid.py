@@ -23,7 +23,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from mrlsp_env import _core
-from mrlsp_env._checks import cell_array
+from mrlsp_env.checks import cell_array
 
 __all__ = ["connected_components", "distance_field", "distances_at", "inflate", "shortest_path"]
 

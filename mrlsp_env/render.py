@@ -14,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from mrlsp_env.checks import check_int
 from mrlsp_env.io import atomic_write_bytes
 from mrlsp_env.maps.world import Semantic, World
 
@@ -54,8 +55,7 @@ def world_image(world: World, scale: int = 2, marker_radius_px: int | None = Non
         ``uint8[rows * scale, cols * scale, 3]`` RGB: semantic colours, the generator's
         start (light blue ring), the start (blue disc) and the goal (red disc).
     """
-    if isinstance(scale, bool) or not isinstance(scale, int) or scale < 1:
-        raise ValueError(f"scale must be a positive integer (pixels per cell), got {scale!r}")
+    check_int("scale", scale, 1, unit="pixels per cell")
     image = _LUT[world.semantic]
     image = np.ascontiguousarray(np.repeat(np.repeat(image, scale, axis=0), scale, axis=1))
     if marker_radius_px is None:

@@ -39,7 +39,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mrlsp_env import _core
-from mrlsp_env._checks import cell_array, int8_grid
+from mrlsp_env.checks import ArgumentTypeError, cell_array, check_int, int8_grid
 from mrlsp_env.maps.world import OCCUPIED_CLASSES, Semantic
 from mrlsp_env.palette import (
     CAMERA_APPROACH_WALL,
@@ -113,16 +113,13 @@ def _point(name: str, point: Sequence[float]) -> tuple[float, float]:
 
 
 def _integer(name: str, value: Any, lowest: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    if value < lowest:
-        raise ValueError(f"{name} must be at least {lowest}, got {value}")
-    return int(value)
+    return check_int(name, value, lowest)
 
 
 def _real(name: str, value: Any) -> float:
+    """A real number that is not NaN (infinities are the core's to refuse, by name)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
+        raise ArgumentTypeError(f"{name} must be a real number, got {value!r}")
     value = float(value)
     if math.isnan(value):
         raise ValueError(f"{name} must be a number, got nan")

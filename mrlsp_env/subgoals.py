@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from mrlsp_env import _core
-from mrlsp_env._checks import cell_array, int8_grid
+from mrlsp_env.checks import ArgumentTypeError, cell_array, int8_grid
 
 __all__ = [
     "Frontier",
@@ -100,7 +100,7 @@ def _one_cell(name: str, cell: Any) -> tuple[int, int]:
     row, col = cell
     for value in (row, col):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise TypeError(f"{name} must hold integers (row, col), got {cell!r}")
+            raise ArgumentTypeError(f"{name} must hold integers (row, col), got {cell!r}")
     return int(row), int(col)
 
 

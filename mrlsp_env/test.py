@@ -39,6 +39,8 @@ from pettingzoo.test import (
 )
 from pettingzoo.utils import parallel_to_aec
 
+from mrlsp_env.checks import check_int
+
 logger = logging.getLogger(__name__)
 
 EnvFn = Callable[..., ParallelEnv]
@@ -98,8 +100,7 @@ def check(
     Raises:
         ConformanceError: The first check that failed, with its name and the reason.
     """
-    if isinstance(num_cycles, bool) or not isinstance(num_cycles, int) or num_cycles < 1:
-        raise ValueError(f"num_cycles must be a positive integer, got {num_cycles!r}")
+    check_int("num_cycles", num_cycles, 1)
     checks: list[tuple[str, Callable[[], None]]] = [
         ("parallel_api_test", lambda: parallel_api_test(env_fn(), num_cycles=num_cycles)),
         ("aec_api_test", lambda: api_test(parallel_to_aec(env_fn()), num_cycles=num_cycles)),

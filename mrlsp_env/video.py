@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import itertools
 import logging
-import numbers
 import os
 import sys
 import tempfile
@@ -28,6 +27,8 @@ import cv2
 import numpy as np
 from pettingzoo import ParallelEnv
 from tqdm import tqdm
+
+from mrlsp_env.checks import check_int, check_number
 
 logger = logging.getLogger(__name__)
 
@@ -130,8 +131,7 @@ def save_video(frames: Iterable[np.ndarray], path: str | os.PathLike[str], fps: 
             f"cannot tell the video format of {str(path)!r}: its suffix must be one of "
             f"{list(VIDEO_SUFFIXES)}"
         )
-    if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not 0 < float(fps) < 1e4:
-        raise ValueError(f"fps must be a positive number of frames per second, got {fps!r}")
+    check_number("fps", fps, above=0, below=1e4, unit="frames per second")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
@@ -202,10 +202,8 @@ def record_episode(
         ``episode_over`` (every agent done), ``returns`` (each agent's summed reward)
         and ``infos`` (the last ``infos`` the env returned).
     """
-    if max_steps is not None and (
-        isinstance(max_steps, bool) or not isinstance(max_steps, numbers.Integral) or max_steps < 0
-    ):
-        raise ValueError(f"max_steps must be None or an integer >= 0, got {max_steps!r}")
+    if max_steps is not None:
+        check_int("max_steps", max_steps, 0)
     if isinstance(env_fn_or_env, ParallelEnv):
         env, owned = env_fn_or_env, False
     elif callable(env_fn_or_env):

@@ -39,6 +39,7 @@ import numpy as np
 
 from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.learning.labels import LABEL_FIELDS, subgoal_labels
+from mrlsp_env.checks import check_int
 from mrlsp_env.progress import progress_bar
 
 __all__ = [
@@ -103,9 +104,7 @@ class GenerateSettings:
         if self.world not in ("office", "maze"):
             raise ValueError(f"world must be 'office' or 'maze', got {self.world!r}")
         for name in ("num_robots", "max_cycles"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            check_int(name, getattr(self, name), 1)
         for name in ("image_shape", "camera_shape"):
             shape = tuple(getattr(self, name))
             if len(shape) != 2 or any(int(v) < 1 for v in shape):

@@ -36,6 +36,7 @@ from agents.learning.estimator import images_to_tensor
 from agents.learning.generate import MANIFEST_FILE, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
+from mrlsp_env.checks import check_int
 from mrlsp_env.progress import progress_bar
 
 __all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
@@ -73,9 +74,7 @@ class TrainSettings:
     def __post_init__(self) -> None:
         """Check the fields."""
         for name in ("epochs", "batch_size", "threads"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            check_int(name, getattr(self, name), 1)
         if not 0.0 < self.val_fraction < 1.0:
             raise ValueError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         if not (self.learning_rate > 0 and 0 < self.lr_decay <= 1):

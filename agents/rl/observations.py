@@ -55,6 +55,7 @@ import numpy as np
 from gymnasium import spaces
 
 from mrlsp_env import grid, sensing
+from mrlsp_env.checks import check_int, check_number
 from mrlsp_env.maps.common import check_positive_int
 
 __all__ = ["MAP_CHANNELS", "ObservationConfig", "RobotView", "robot_index"]
@@ -109,13 +110,8 @@ class ObservationConfig:
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         check_positive_int("panorama_pool", self.panorama_pool)
-        if isinstance(self.teammates, bool) or not isinstance(self.teammates, int):
-            raise TypeError(f"teammates must be an integer >= 0, got {self.teammates!r}")
-        if self.teammates < 0:
-            raise ValueError(f"teammates must be >= 0, got {self.teammates}")
-        scale = self.goal_scale_m
-        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
-            raise ValueError(f"goal_scale_m must be a positive number, got {scale!r}")
+        check_int("teammates", self.teammates, 0)
+        check_number("goal_scale_m", self.goal_scale_m, above=0, unit="m")
 
     @property
     def map_pixels(self) -> int:

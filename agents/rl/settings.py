@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from mrlsp_env.checks import check_int
 from mrlsp_env.seeds import parse_seeds, refuse_test_seeds
 
 __all__ = ["WORLDS", "TrainArgs"]
@@ -106,11 +107,8 @@ class TrainArgs:
             "torch_threads",
             "checkpoint_every",
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if self.workers < 0:
-            raise ValueError(f"workers must be >= 0, got {self.workers}")
+            check_int(name, getattr(self, name), 1)
+        check_int("workers", self.workers, 0)
         for name in ("seeds", "eval_seeds"):
             text = getattr(self, name)
             if name == "eval_seeds" and not text:

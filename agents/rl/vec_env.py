@@ -52,6 +52,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from agents.rl._slots import CloudpickleWrapper, TeamCopy, serve, worker
 from agents.rl.observations import ObservationConfig
+from mrlsp_env.checks import check_int
 
 __all__ = ["MultiRobotVecEnv", "TeamCopy"]
 
@@ -82,8 +83,7 @@ class MultiRobotVecEnv(VecEnv):
             raise ValueError("env_fns must hold at least one env factory")
         if not all(callable(fn) for fn in env_fns):
             raise TypeError("every entry of env_fns must be a callable that builds a ParallelEnv")
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-            raise ValueError(f"workers must be an integer >= 0, got {workers!r}")
+        check_int("workers", workers, 0)
         self._env_fns = env_fns
         self.view_config = view_config or ObservationConfig()
         self.workers = min(workers, len(env_fns))

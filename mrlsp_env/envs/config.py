@@ -2,26 +2,12 @@
 
 from __future__ import annotations
 
-import math
-import numbers
 from dataclasses import dataclass, fields
 from typing import Any
 
-from mrlsp_env.maps.common import check_positive_float, check_positive_int
+from mrlsp_env.checks import check_flag, check_int, check_number
 
 RENDER_MODES: tuple[str, ...] = ("rgb_array", "human")
-
-
-def _check_bool(name: str, value: object) -> None:
-    if not isinstance(value, bool):
-        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
-
-
-def _check_non_negative_float(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(float(value)) or float(value) < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value}")
 
 
 @dataclass(frozen=True)
@@ -69,23 +55,19 @@ class NavConfig:
 
     def __post_init__(self) -> None:
         """Check every field; raise ``TypeError``/``ValueError`` naming it."""
-        check_positive_int("num_robots", self.num_robots)
-        if self.num_robots > 8:
-            raise ValueError(f"num_robots must be between 1 and 8, got {self.num_robots}")
-        check_positive_int("max_cycles", self.max_cycles)
-        check_positive_float("step_cells", self.step_cells)
-        check_positive_int("num_headings", self.num_headings)
-        if self.num_headings < 4:
-            raise ValueError(f"num_headings must be at least 4, got {self.num_headings}")
-        check_positive_float("goal_radius_steps", self.goal_radius_steps)
-        check_positive_float("max_distance_cells", self.max_distance_cells)
-        check_positive_int("laser_beams", self.laser_beams)
-        check_positive_float("laser_range_m", self.laser_range_m)
-        _check_bool("camera", self.camera)
-        check_positive_int("camera_height_px", self.camera_height_px)
-        check_positive_int("camera_width_px", self.camera_width_px)
-        check_positive_int("camera_threads", self.camera_threads)
-        _check_non_negative_float("shaping_coef", self.shaping_coef)
+        check_int("num_robots", self.num_robots, 1, 8)
+        check_int("max_cycles", self.max_cycles, 1)
+        check_number("step_cells", self.step_cells, above=0, unit="cells")
+        check_int("num_headings", self.num_headings, 4)
+        check_number("goal_radius_steps", self.goal_radius_steps, above=0)
+        check_number("max_distance_cells", self.max_distance_cells, above=0, unit="cells")
+        check_int("laser_beams", self.laser_beams, 1)
+        check_number("laser_range_m", self.laser_range_m, above=0, unit="m")
+        check_flag("camera", self.camera)
+        check_int("camera_height_px", self.camera_height_px, 1)
+        check_int("camera_width_px", self.camera_width_px, 1)
+        check_int("camera_threads", self.camera_threads, 1)
+        check_number("shaping_coef", self.shaping_coef, 0)
 
     @property
     def num_actions(self) -> int:

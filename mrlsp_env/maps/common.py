@@ -1,43 +1,29 @@
-"""Pieces shared by the world generators: seed checks, config checks, the start rule."""
+"""Pieces shared by the world generators: config checks (mrlsp_env.checks), the start rule."""
 
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Literal
 
 import numpy as np
 
 from mrlsp_env import grid
+from mrlsp_env.checks import check_int, check_number
+from mrlsp_env.checks import check_seed as check_seed  # re-exported for the generators
 from mrlsp_env.maps.world import FREE, Pose
 
 StartMode = Literal["midpoint", "generator"]
 START_MODES: tuple[str, ...] = ("midpoint", "generator")
 
 
-def check_seed(seed: object) -> int:
-    """Return ``seed`` as an ``int`` or raise ``TypeError``/``ValueError`` naming it."""
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
-        raise TypeError(f"seed must be a non-negative integer, got {type(seed).__name__} {seed!r}")
-    if seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed}")
-    return int(seed)
-
-
 def check_positive_int(name: str, value: object, minimum: int = 1) -> None:
-    """Raise a clear error unless ``value`` is an integer ``>= minimum``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name} must be at least {minimum}, got {value}")
+    """Raise a clear error unless ``value`` is an integer ``>= minimum`` (:func:`check_int`)."""
+    check_int(name, value, minimum)
 
 
 def check_positive_float(name: str, value: object) -> None:
     """Raise a clear error unless ``value`` is a positive finite number."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(float(value)) or float(value) <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value}")
+    check_number(name, value, above=0)
 
 
 def check_start_mode(mode: object) -> None:

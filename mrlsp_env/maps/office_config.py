@@ -6,9 +6,9 @@ generator use; import it from :mod:`mrlsp_env.maps.office`.
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
+from mrlsp_env.checks import check_int
 from mrlsp_env.maps.common import (
     StartMode,
     check_positive_float,
@@ -146,10 +146,7 @@ class OfficeConfig:
         if not sides:
             raise ValueError("table_sides_cells must hold at least one side length")
         for side in sides:
-            if isinstance(side, bool) or not isinstance(side, numbers.Integral):
-                raise TypeError(f"table_sides_cells must hold integers, got {side!r}")
-            if side < 1:
-                raise ValueError(f"table_sides_cells must be at least 1, got {side}")
+            check_int("table_sides_cells", side, 1, unit="cells")
 
     def _check_geometry(self) -> None:
         """Check that the sizes fit together; each message names the fields involved."""
