@@ -39,22 +39,24 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks import leaderboard
+from benchmarks import RESULTS_DIR, plots, report, stats
 from benchmarks import run as bench
+from benchmarks.episode import EpisodeSpec, PlannerFactory, record_video
+from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
 from mrlsp_env.backends import BACKENDS, map_unordered
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from mrlsp_env.seeds import parse_seeds
 
 log = logging.getLogger("benchmarks.full")
 
-SUMMARY = bench.RESULTS_DIR / "LEADERBOARD.md"
+SUMMARY = RESULTS_DIR / "LEADERBOARD.md"
 VIDEOS = "videos"
 GALLERY = "GALLERY.md"
 
-VideoJob = tuple[bench.EpisodeSpec, str]
+VideoJob = tuple[EpisodeSpec, str]
 
 
-def video_name(spec: bench.EpisodeSpec) -> str:
+def video_name(spec: EpisodeSpec) -> str:
     """File stem of an episode's video and poster: ``WORLD_PLANNER_Nrobots_SEED``."""
     return f"{spec.world}_{spec.planner}_{spec.robots}robots_{spec.seed}"
 
@@ -67,7 +69,7 @@ def record_video_bytes(job: VideoJob) -> tuple[str, bytes, bytes, dict[str, Any]
     spec, name = job
     with tempfile.TemporaryDirectory() as tmp:
         video, poster = Path(tmp) / f"{name}.mp4", Path(tmp) / f"{name}.png"
-        summary = bench.record_video(spec, video, poster=poster)
+        summary = record_video(spec, video, poster=poster)
         last = next(iter((summary.get("infos") or {}).values()), {})
         info = {
             "frames": int(summary["frames"]),
@@ -78,7 +80,7 @@ def record_video_bytes(job: VideoJob) -> tuple[str, bytes, bytes, dict[str, Any]
 
 
 def video_jobs(
-    settings: bench.Settings, planners: Mapping[str, bench.PlannerFactory], seed: int
+    settings: bench.Settings, planners: Mapping[str, PlannerFactory], seed: int
 ) -> list[VideoJob]:
     """One job per world x planner x team size of ``settings``, on ``seed``."""
     single = dataclasses.replace(settings, seeds=str(seed))
@@ -102,19 +104,17 @@ def gallery_markdown(jobs: Sequence[VideoJob], link_prefix: str = "") -> str:
             for n in robots:
                 name = names.get((planner, n))
                 if name is None:
-                    cells.append(leaderboard.MISSING)
+                    cells.append(report.MISSING)
                     continue
                 link = f"{link_prefix}{VIDEOS}/{name}"
                 cells.append(f"[![{name}]({link}.png)]({link}.mp4)")
             rows.append([planner, *cells])
-        lines += leaderboard.md_table(
-            ["planner", *(leaderboard.robots_label(n) for n in robots)], rows
-        )
+        lines += report.md_table(["planner", *(report.robots_label(n) for n in robots)], rows)
     return "\n".join(lines) + "\n"
 
 
 def record_gallery(
-    settings: bench.Settings, planners: Mapping[str, bench.PlannerFactory], seed: int
+    settings: bench.Settings, planners: Mapping[str, PlannerFactory], seed: int
 ) -> tuple[list[VideoJob], int]:
     """Record the videos that are missing; write ``GALLERY.md``. Returns jobs, videos made."""
     out = settings.out_dir
@@ -151,12 +151,12 @@ def summary_markdown(
     jobs: Sequence[VideoJob],
 ) -> str:
     """The summary page: run facts, the leaderboard tables and the gallery."""
-    records = bench.load_results(out / bench.RESULTS_FILE)
-    config = json.loads((out / bench.CONFIG_FILE).read_text(encoding="utf-8"))
+    records = load_results(out / RESULTS_FILE)
+    config = json.loads((out / CONFIG_FILE).read_text(encoding="utf-8"))
     prefix = os.path.relpath(out, summary_path.parent).replace(os.sep, "/") + "/"
-    board = leaderboard.tables(records, config)
-    scatters, team_plots = leaderboard.plot_names(board.cells)
-    body = leaderboard.markdown(
+    board = stats.tables(records, config)
+    scatters, team_plots = plots.plot_names(board.cells)
+    body = report.markdown(
         board,
         config,
         [name for *_, name in scatters],
@@ -189,7 +189,7 @@ def run_full(
     video_seed: int | None = None,
     videos: bool = True,
     summary: Path | None = None,
-    planners: Mapping[str, bench.PlannerFactory] | None = None,
+    planners: Mapping[str, PlannerFactory] | None = None,
     command: str | None = None,
 ) -> Path:
     """Run (or resume) the whole leaderboard, its gallery and its summary page.
@@ -227,7 +227,7 @@ def run_full(
         "backend": settings.backend,
     }
     atomic_write_json(out / "run_info.json", info)
-    atomic_write_text(out / "TIMING.md", leaderboard.timing_markdown(info))
+    atomic_write_text(out / "TIMING.md", report.timing_markdown(info))
     if summary is None:
         default = Path(settings.out_dir).resolve() == bench.DEFAULT_OUT.resolve()
         summary = SUMMARY if default else out / "SUMMARY.md"
@@ -264,7 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(
-    argv: Sequence[str] | None = None, planners: Mapping[str, bench.PlannerFactory] | None = None
+    argv: Sequence[str] | None = None, planners: Mapping[str, PlannerFactory] | None = None
 ) -> int:
     """Command-line entry point; returns the exit code (130 after Ctrl-C)."""
     logging.basicConfig(level=logging.INFO, format="%(message)s")

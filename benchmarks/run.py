@@ -30,6 +30,10 @@ the finished episodes are on disk and the same command resumes.
 
 A planner that raises is recorded with its error (type, message, traceback tail) and
 the run goes on; the leaderboard counts such an episode as a failure.
+
+The runner's parts, from the bottom up: :mod:`benchmarks.records` (the results folder),
+:mod:`benchmarks.episode` (one episode in a worker) and this module (the settings, the
+run and the command line), which ends a run with :func:`benchmarks.leaderboard.write_all`.
 """
 
 from __future__ import annotations
@@ -38,26 +42,35 @@ import argparse
 import dataclasses
 import json
 import logging
-import os
 import pickle
 import sys
 import time
-import traceback
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
-from benchmarks import RESULTS_DIR
-from benchmarks.diagnostics import EpisodeTrace
+from benchmarks import RESULTS_DIR, leaderboard, report
+from benchmarks.episode import EpisodeSpec, PlannerFactory, record_video, run_episode
+from benchmarks.records import (
+    CONFIG_FILE,
+    FORMAT_VERSION,
+    RESULTS_FILE,
+    append_record,
+    check_config,
+    load_results,
+    record_key,
+    write_sorted,
+)
+
+# Imported from here before the runner was split (issue 17).
+from benchmarks.records import TIMING_FIELDS as TIMING_FIELDS
 from mrlsp_env.backends import BACKENDS, check_backend, map_unordered
-from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps import generator_version, version_mismatch
+from mrlsp_env.maps import generator_version
 from mrlsp_env.seeds import TEST_SEEDS_TEXT, parse_seeds
 from mrlsp_env.worlds import WORLD_KINDS
-from mrlsp_env.worlds import make as make_world_env
 from mrlsp_env.worlds import spec as world_spec
 
 log = logging.getLogger("benchmarks.run")
@@ -75,17 +88,6 @@ QUICK_SEEDS = "2000-2001"
 #: (``Settings.only``): the paper runs MR-LSP with 100,000 samples only in the office
 #: with 3 robots.
 PAPER_ONLY: tuple[tuple[str, str, int], ...] = (("mrlsp_100k", "office", 3),)
-RESULTS_FILE = "results.jsonl"
-CONFIG_FILE = "config.json"
-#: Version of the results format; part of ``config.json``.
-FORMAT_VERSION = 1
-#: Record fields that measure time and so differ between otherwise identical runs.
-TIMING_FIELDS: tuple[str, ...] = ("decision_ms_mean", "reset_ms", "wall_s")
-#: Lines of traceback kept in an error record.
-TRACEBACK_LINES = 12
-
-PlannerFactory = Callable[[], Any]
-EpisodeKey = tuple[str, str, int, int]
 
 
 @dataclass(frozen=True)
@@ -145,40 +147,6 @@ class Settings:
         return DEFAULT_QUICK_OUT if self.quick else DEFAULT_OUT
 
 
-@dataclass(frozen=True)
-class EpisodeSpec:
-    """Everything a worker needs to play one episode.
-
-    Attributes:
-        world: World kind.
-        planner: Planner name.
-        robots: Team size.
-        seed: World seed (``env.reset(seed=seed)``), also the planner's seed.
-        env_kwargs: Keyword arguments of the env besides ``num_robots`` and ``camera``.
-        small: Use the small world config.
-        factory: A picklable function that builds the planner; ``None`` means
-            ``agents.registry.make_agent(planner)`` in the worker.
-    """
-
-    world: str
-    planner: str
-    robots: int
-    seed: int
-    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
-    small: bool = False
-    factory: PlannerFactory | None = None
-
-    @property
-    def key(self) -> EpisodeKey:
-        """``(world, planner, robots, seed)``: what identifies an episode."""
-        return (self.world, self.planner, self.robots, self.seed)
-
-
-def record_key(record: Mapping[str, Any]) -> EpisodeKey:
-    """The ``(world, planner, robots, seed)`` key of a results record."""
-    return (record["world"], record["planner"], int(record["robots"]), int(record["seed"]))
-
-
 # ---- planners -------------------------------------------------------------------------
 
 
@@ -214,154 +182,7 @@ def _picklable(factory: PlannerFactory) -> PlannerFactory | None:
     return factory
 
 
-def make_planner(spec: EpisodeSpec) -> Any:
-    """Build the planner of ``spec`` in this process."""
-    if spec.factory is not None:
-        return spec.factory()
-    from agents.registry import make_agent
-
-    return make_agent(spec.planner)
-
-
-# ---- one episode ----------------------------------------------------------------------
-
-
-def make_env(spec: EpisodeSpec, camera: bool, render_mode: str | None = None) -> Any:
-    """Build the ``ParallelEnv`` of ``spec``."""
-    return make_world_env(
-        spec.world,
-        small=spec.small,
-        num_robots=spec.robots,
-        camera=camera,
-        render_mode=render_mode,
-        **spec.env_kwargs,
-    )
-
-
-def _reset_planner(planner: Any, env: Any, seed: int) -> None:
-    from agents.protocol import TaskInfo
-
-    world = env.world if planner.uses_true_world else None
-    planner.reset(TaskInfo.from_env(env), world=world, seed=seed)
-
-
-def _error(err: BaseException) -> dict[str, str]:
-    lines = traceback.format_exception(type(err), err, err.__traceback__)
-    tail = "".join(lines).splitlines()[-TRACEBACK_LINES:]
-    return {"type": type(err).__name__, "message": str(err), "traceback": "\n".join(tail)}
-
-
-def run_episode(spec: EpisodeSpec) -> dict[str, Any]:
-    """Play one episode and return its results record; never raises for planner errors.
-
-    Returns:
-        A JSON-ready record: the key fields, ``success``, ``cost_m`` (``None`` unless
-        success), ``elapsed_m`` (minus the sum of ``robot_0``'s rewards: the cost so
-        far when the episode ended, equal to ``cost_m`` on success and steps x step
-        length otherwise), ``steps``, ``team_distance_m``, ``distances_m`` (per robot),
-        ``decision_ms_mean`` (planner time per step), ``reset_ms``, ``wall_s``,
-        ``error`` (``None``, or ``type``, ``message`` and ``traceback``),
-        ``diagnostics`` (:class:`benchmarks.diagnostics.EpisodeTrace`: reversals, cells
-        visited, decision churn, over the steps played) and, for planners with a
-        ``stats`` mapping (e.g. network time per step), ``planner_stats``.
-    """
-    started = time.perf_counter()
-    record: dict[str, Any] = {
-        "world": spec.world,
-        "planner": spec.planner,
-        "robots": spec.robots,
-        "seed": spec.seed,
-        "success": False,
-        "cost_m": None,
-        "elapsed_m": None,
-        "steps": 0,
-        "team_distance_m": None,
-        "distances_m": None,
-        "decision_ms_mean": None,
-        "reset_ms": None,
-        "wall_s": None,
-        "error": None,
-        "diagnostics": None,
-    }
-    decision_s = 0.0
-    elapsed_m = 0.0
-    trace: EpisodeTrace | None = None
-    try:
-        planner = make_planner(spec)
-        env = make_env(spec, camera=bool(getattr(planner, "needs_camera", False)))
-        observations, infos = env.reset(seed=spec.seed)
-        reset_started = time.perf_counter()
-        _reset_planner(planner, env, spec.seed)
-        record["reset_ms"] = 1e3 * (time.perf_counter() - reset_started)
-        agents = list(env.possible_agents)
-        trace = EpisodeTrace(env.world.resolution_m)
-        trace.observe(observations)
-        while env.agents:
-            step_started = time.perf_counter()
-            actions = planner.act(observations)
-            decision_s += time.perf_counter() - step_started
-            trace.decide(planner)
-            observations, rewards, _, _, infos = env.step(actions)
-            trace.observe(observations)
-            elapsed_m -= float(rewards[agents[0]])
-            record["steps"] += 1
-        last = infos[agents[0]]
-        record.update(
-            success=bool(last["success"]),
-            cost_m=float(last["cost_m"]) if last["success"] else None,
-            elapsed_m=elapsed_m,
-            steps=int(last["steps"]),
-            team_distance_m=float(last["team_distance_m"]),
-            distances_m=[float(infos[a]["distance_m"]) for a in agents],
-        )
-        stats = getattr(planner, "stats", None)
-        if stats:
-            record["planner_stats"] = {k: float(v) for k, v in dict(stats).items()}
-    except Exception as err:  # a failing planner is a result, not the end of the run
-        record["error"] = _error(err)
-        record["elapsed_m"] = elapsed_m
-    if record["steps"]:
-        record["decision_ms_mean"] = 1e3 * decision_s / record["steps"]
-    record["diagnostics"] = None if trace is None else trace.summary()
-    record["wall_s"] = time.perf_counter() - started
-    return record
-
-
-def record_video(spec: EpisodeSpec, path: Path, poster: Path | None = None) -> dict[str, Any]:
-    """Play one episode with the camera on and save its video to ``path``.
-
-    Args:
-        spec: The episode.
-        path: Video file (``.mp4`` or ``.gif``).
-        poster: Also save the last frame (the end of the episode) as this PNG.
-
-    Returns:
-        The summary of :func:`mrlsp_env.video.record_episode`.
-    """
-    from mrlsp_env.render import save_png
-    from mrlsp_env.video import record_episode
-
-    planner = make_planner(spec)
-    env = make_env(spec, camera=True, render_mode="rgb_array")
-    # The policy resets the planner on the first call: record_episode resets the env.
-    started: list[bool] = []
-
-    def policy(observations: Mapping[str, Any], env: Any) -> Mapping[str, Any]:
-        if not started:
-            _reset_planner(planner, env, spec.seed)
-            started.append(True)
-        return planner.act(dict(observations))
-
-    try:
-        summary = record_episode(env, path, policy=policy, seed=spec.seed)
-        if poster is not None:
-            save_png(env.render(), poster)
-        return summary
-    finally:
-        env.close()
-
-
-# ---- results file ---------------------------------------------------------------------
+# ---- the run --------------------------------------------------------------------------
 
 
 def run_config(settings: Settings) -> dict[str, Any]:
@@ -380,91 +201,6 @@ def run_config(settings: Settings) -> dict[str, Any]:
         # Results on worlds of another generator version are never mixed in.
         "world_versions": {world: generator_version(world) for world in WORLDS},
     }
-
-
-def check_config(out: Path, config: Mapping[str, Any]) -> None:
-    """Write ``config.json`` in a new folder, or check the stored one equals ``config``.
-
-    Raises:
-        ValueError: The folder holds results of other settings (or results without a
-            ``config.json``); nothing is changed.
-    """
-    path = out / CONFIG_FILE
-    if path.exists():
-        stored = json.loads(path.read_text(encoding="utf-8"))
-        stored_versions = stored.get("world_versions", {})
-        for world in sorted(set(stored.get("env", {})) & set(config.get("world_versions", {}))):
-            why = version_mismatch(world, stored_versions.get(world))
-            if why:
-                raise ValueError(
-                    f"{out} holds results {why}, so use another --out (results of"
-                    " different worlds are never mixed)"
-                )
-        if stored != json.loads(json.dumps(config)):
-            raise ValueError(
-                f"{out} holds results of other settings:\n  stored {json.dumps(stored)}\n"
-                f"  now    {json.dumps(config, sort_keys=True)}\n"
-                "use another --out (or the same settings) to keep results comparable"
-            )
-        return
-    if (out / RESULTS_FILE).exists():
-        raise ValueError(
-            f"{out / RESULTS_FILE} exists but {CONFIG_FILE} does not, so its settings are "
-            "unknown; use another --out"
-        )
-    atomic_write_json(path, config)
-
-
-def load_results(path: Path) -> list[dict[str, Any]]:
-    """Read ``results.jsonl``, repairing a last line cut short by a killed run.
-
-    A truncated or unreadable last line is dropped and the file rewritten atomically
-    without it; a bad line elsewhere raises ``ValueError``. A repeated episode keeps
-    its first record.
-    """
-    if not path.exists():
-        return []
-    text = path.read_text(encoding="utf-8")
-    lines = text.split("\n")
-    complete, tail = lines[:-1], lines[-1]  # tail is "" when the file ends with "\n"
-    records: list[dict[str, Any]] = []
-    repaired = bool(tail)
-    for number, line in enumerate(complete, start=1):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            if number == len(complete) and not tail:
-                repaired = True
-                continue
-            raise ValueError(
-                f"{path}:{number} is not valid JSON; fix or remove that line"
-            ) from None
-    if repaired:
-        log.warning("%s: dropping a truncated last line (from an interrupted run)", path)
-        atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in records))
-    unique: dict[EpisodeKey, dict[str, Any]] = {}
-    for record in records:
-        unique.setdefault(record_key(record), record)
-    return list(unique.values())
-
-
-def append_record(path: Path, record: Mapping[str, Any]) -> None:
-    """Append one JSON line to ``path`` and make it durable (flush + fsync)."""
-    with open(path, "a", encoding="utf-8") as f:
-        f.write(json.dumps(record) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-
-
-def write_sorted(path: Path, records: Iterable[Mapping[str, Any]]) -> None:
-    """Rewrite ``path`` atomically with ``records`` sorted by episode key."""
-    ordered = sorted(records, key=record_key)
-    atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in ordered))
-
-
-# ---- the run --------------------------------------------------------------------------
 
 
 def episode_specs(settings: Settings, planners: Mapping[str, PlannerFactory]) -> list[EpisodeSpec]:
@@ -529,8 +265,6 @@ def run_benchmark(
         KeyboardInterrupt: Ctrl-C; the episodes finished so far are in
             ``results.jsonl`` and the same call resumes.
     """
-    from benchmarks import leaderboard
-
     check_backend(settings.backend, settings.workers, settings.address)
     if settings.max_cycles is not None and settings.max_cycles < 1:
         raise ValueError(f"max_cycles must be a positive integer, got {settings.max_cycles}")
@@ -760,10 +494,8 @@ def main(
 
 def summary_text(out: Path, wall_s: float) -> str:
     """What the command prints after a run: the compact table and where the rest is."""
-    from benchmarks import leaderboard
-
     config = json.loads((out / CONFIG_FILE).read_text(encoding="utf-8"))
-    table = leaderboard.terminal_table(load_results(out / RESULTS_FILE), config)
+    table = report.terminal_table(load_results(out / RESULTS_FILE), config)
     return (
         f"{table}\n\nThis command: {wall_s:.0f} s. Full tables, paired tests and plots:"
         f" {out / 'LEADERBOARD.md'}\n"

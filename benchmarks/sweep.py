@@ -39,8 +39,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmarks import leaderboard
+from benchmarks import plots, report, stats
 from benchmarks import run as bench
+from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from mrlsp_env.seeds import parse_seeds, refuse_test_seeds
 
@@ -202,7 +203,7 @@ def _baseline_ratio(
 
 def sweep_markdown(
     settings: SweepSettings,
-    cells: Mapping[tuple[str, str, int], leaderboard.CellStats],
+    cells: Mapping[tuple[str, str, int], stats.CellStats],
     records: Sequence[Mapping[str, Any]],
     names: Mapping[str, Mapping[str, Any]],
 ) -> str:
@@ -228,13 +229,13 @@ def sweep_markdown(
                 name.replace("|", "\\|"),
                 str(robots),
                 str(c.episodes),
-                leaderboard.success_text(c),
-                leaderboard.mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m),
-                leaderboard.mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m),
+                report.success_text(c),
+                report.mean_text(c.mean_cost_m, c.se_cost_m, c.ci_low_m, c.ci_high_m),
+                report.mean_text(c.mean_all_m, c.se_all_m, c.ci_all_low_m, c.ci_all_high_m),
             ]
             if settings.baseline:
                 ratio = _baseline_ratio(records, settings.world, name, settings.baseline, robots)
-                row.append(leaderboard.fmt(ratio, 3))
+                row.append(report.fmt(ratio, 3))
             rows.append(row)
     lines = [
         f"# Sweep of {settings.planner} on {settings.world}",
@@ -249,7 +250,7 @@ def sweep_markdown(
         " ended. The ratio divides the total cost by the baseline's on the seeds where both"
         " succeeded.",
         "",
-        *leaderboard.md_table(header, rows),
+        *report.md_table(header, rows),
         "",
         "Plot: [sweep.png](sweep.png)",
     ]
@@ -258,7 +259,7 @@ def sweep_markdown(
 
 def sweep_png(
     settings: SweepSettings,
-    cells: Mapping[tuple[str, str, int], leaderboard.CellStats],
+    cells: Mapping[tuple[str, str, int], stats.CellStats],
     names: Mapping[str, Mapping[str, Any]],
 ) -> bytes:
     """Mean cost vs the first parameter, one line per value of the others and team size."""
@@ -266,11 +267,11 @@ def sweep_png(
     xs = settings.params[first]
     numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs)
     position = {repr(x): (float(x) if numeric else float(i)) for i, x in enumerate(xs)}
-    lines: dict[str, list[tuple[float, leaderboard.CellStats]]] = {}
+    lines: dict[str, list[tuple[float, stats.CellStats]]] = {}
     for robots in settings.robots:
         for name, kwargs in names.items():
             rest = ", ".join(f"{k}={kwargs[k]}" for k in others)
-            team = leaderboard.robots_label(robots)
+            team = report.robots_label(robots)
             label = ", ".join(filter(None, [settings.planner, rest, team]))
             cell = cells.get((settings.world, name, robots))
             if cell is not None:
@@ -278,12 +279,12 @@ def sweep_png(
         if settings.baseline:
             cell = cells.get((settings.world, settings.baseline, robots))
             if cell is not None:
-                label = f"{settings.baseline}, {leaderboard.robots_label(robots)}"
+                label = f"{settings.baseline}, {report.robots_label(robots)}"
                 lines[label] = [(position[repr(x)], cell) for x in xs]
     dashed = [k for k in lines if settings.baseline and k.startswith(f"{settings.baseline}, ")]
     positive = numeric and all(float(x) > 0 for x in xs)
     log_x = positive and max(map(float, xs)) / min(map(float, xs)) >= 10
-    png = leaderboard.errorbar_plot(
+    png = plots.errorbar_plot(
         lines,
         first,
         f"{settings.planner} on {settings.world}: mean cost vs {first}",
@@ -339,11 +340,11 @@ def run_sweep(settings: SweepSettings, command: str | None = None) -> Path:
     out = bench.run_benchmark(run_settings, planners=planners, command=command)
     records = [
         r
-        for r in bench.load_results(out / bench.RESULTS_FILE)
+        for r in load_results(out / RESULTS_FILE)
         if r["world"] == settings.world and r["planner"] in planners
     ]
-    config = json.loads((out / bench.CONFIG_FILE).read_text(encoding="utf-8"))
-    cells = leaderboard.cell_stats(records, config)
+    config = json.loads((out / CONFIG_FILE).read_text(encoding="utf-8"))
+    cells = stats.cell_stats(records, config)
     atomic_write_text(out / "sweep.md", sweep_markdown(settings, cells, records, names))
     atomic_write_bytes(out / "sweep.png", sweep_png(settings, cells, names))
     atomic_write_json(

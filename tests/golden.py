@@ -113,7 +113,7 @@ def _rounded(value: Any) -> Any:
 
 def untimed(record: Mapping[str, Any]) -> dict[str, Any]:
     """A runner record without the fields that measure time."""
-    from benchmarks.run import TIMING_FIELDS
+    from benchmarks.records import TIMING_FIELDS
 
     out = {k: v for k, v in record.items() if k not in TIMING_FIELDS}
     if out.get("planner_stats"):

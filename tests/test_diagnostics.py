@@ -83,16 +83,16 @@ def test_bad_resolution():
 
 
 def test_runner_records_diagnostics():
-    from benchmarks import run as bench
+    from benchmarks.episode import EpisodeSpec, run_episode
 
-    spec = bench.EpisodeSpec(world="office", planner="optimistic", robots=2, seed=1000, small=True)
-    record = bench.run_episode(spec)
+    spec = EpisodeSpec(world="office", planner="optimistic", robots=2, seed=1000, small=True)
+    record = run_episode(spec)
     diag = record["diagnostics"]
     assert record["error"] is None and record["steps"] > 0
     assert 1 <= diag["cells_visited"] <= 2 * (record["steps"] + 1)
     assert diag["reversals"] >= 0 and 0.0 <= diag["churn"] <= 1.0
-    known = bench.run_episode(
-        bench.EpisodeSpec(world="office", planner="known_map", robots=1, seed=1000, small=True)
+    known = run_episode(
+        EpisodeSpec(world="office", planner="known_map", robots=1, seed=1000, small=True)
     )
     assert known["diagnostics"]["churn"] is None
 

@@ -9,6 +9,14 @@ import pytest
 from scipy import stats
 
 from benchmarks import leaderboard
+from benchmarks.report import terminal_table
+from benchmarks.stats import (
+    cell_stats,
+    paired_diffs,
+    paper_ratio,
+    step_length_m,
+    worst_episodes,
+)
 
 
 def _record(planner, seed, cost=None, elapsed=None, robots=2, world="office"):
@@ -40,7 +48,7 @@ RECORDS = [
 
 
 def test_every_episode_statistics():
-    a = leaderboard.cell_stats(RECORDS)[("office", "a", 2)]
+    a = cell_stats(RECORDS)[("office", "a", 2)]
     assert a.mean_all_m == pytest.approx((12 + 22 + 50) / 3)
     assert a.median_all_m == pytest.approx(22.0)
     assert a.median_cost_m == pytest.approx(17.0)  # successes 12 and 22
@@ -50,7 +58,7 @@ def test_every_episode_statistics():
 
 
 def test_terminal_table_counts_every_episode():
-    table = leaderboard.terminal_table(RECORDS + [_record("a", 0, 11.0, robots=1)])
+    table = terminal_table(RECORDS + [_record("a", 0, 11.0, robots=1)])
     lines = table.splitlines()
     assert lines[0].startswith("office, 3 seeds:")
     assert lines[1].split() == ["planner", "1", "robot", "2", "robots"]
@@ -64,24 +72,24 @@ def test_terminal_table_counts_every_episode():
 
 
 def test_paired_differences_counting_every_episode():
-    every = leaderboard.paired_diffs(RECORDS, every_episode=True)
+    every = paired_diffs(RECORDS, every_episode=True)
     ab = next(d for d in every if (d.a, d.b) == ("a", "b"))
     diffs = [12 - 30, 22 - 21, 50 - 33]
     assert ab.seeds == 3 and ab.mean_diff_m == pytest.approx(np.mean(diffs))
     lo, hi = stats.t.interval(0.95, 2, loc=np.mean(diffs), scale=stats.sem(diffs))
     assert (ab.ci_low_m, ab.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
     assert ab.p_value == pytest.approx(stats.ttest_rel([12, 22, 50], [30, 21, 33])[1])
-    successes = next(d for d in leaderboard.paired_diffs(RECORDS) if (d.a, d.b) == ("a", "b"))
+    successes = next(d for d in paired_diffs(RECORDS) if (d.a, d.b) == ("a", "b"))
     assert successes.seeds == 2
 
 
 def test_worst_episodes_rank_by_ratio_to_the_known_map_cost():
-    worst = leaderboard.worst_episodes(RECORDS, count=3)
+    worst = worst_episodes(RECORDS, count=3)
     ranked = [(e.planner, e.seed, round(e.ratio, 4)) for e in worst]
     # Ratios: b0 3.0, a2 1.667, a0 1.2, a1 1.1, b2 1.1, b1 1.05; the known map is left out.
     assert ranked == [("b", 0, 3.0), ("a", 2, round(50 / 30, 4)), ("a", 0, 1.2)]
     assert [e.success for e in worst] == [True, False, True]
-    assert all(e.planner != "known_map" for e in leaderboard.worst_episodes(RECORDS))
+    assert all(e.planner != "known_map" for e in worst_episodes(RECORDS))
 
 
 def test_page_leads_with_every_episode_tables(tmp_path):
@@ -107,23 +115,83 @@ def test_page_leads_with_every_episode_tables(tmp_path):
     assert sum(line.endswith(",every") for line in csv_lines) == 3
     header = (tmp_path / "leaderboard.csv").read_text().splitlines()[0]
     assert header.endswith("median_cost_all_m,median_cost_m,ratio_all_to_known")
-    assert not math.isnan(leaderboard.cell_stats(RECORDS)[("office", "b", 2)].ratio_all_to_known)
+    assert not math.isnan(cell_stats(RECORDS)[("office", "b", 2)].ratio_all_to_known)
 
 
 def test_a_results_folder_of_other_worlds_is_refused(tmp_path, monkeypatch):
     import json
 
     from benchmarks import run as bench
+    from benchmarks.records import check_config
     from mrlsp_env import maps
 
     config = bench.run_config(bench.parse_settings([]))
     assert config["world_versions"] == dict(maps.GENERATOR_VERSIONS)
-    bench.check_config(tmp_path, config)
-    bench.check_config(tmp_path, config)  # the same settings resume
+    check_config(tmp_path, config)
+    check_config(tmp_path, config)  # the same settings resume
     # A folder written before versions were recorded holds generator-1 worlds.
     stored = {k: v for k, v in config.items() if k != "world_versions"}
     (tmp_path / "config.json").write_text(json.dumps(stored))
     monkeypatch.setitem(maps.GENERATOR_VERSIONS, "office", 2)
     with pytest.raises(ValueError, match="office worlds of generator version 1.*never mixed"):
-        bench.check_config(tmp_path, bench.run_config(bench.parse_settings([])))
+        check_config(tmp_path, bench.run_config(bench.parse_settings([])))
     assert json.loads((tmp_path / "config.json").read_text()) == stored
+
+
+def test_leaderboard_statistics():
+    rs = []
+    for seed, (a, b, known) in enumerate([(10.0, 12.0, 8.0), (14.0, 15.0, 10.0), (9.0, 13.0, 9.0)]):
+        for planner, cost in (("a", a), ("b", b), ("known_map", known)):
+            rs.append(
+                dict(
+                    world="office",
+                    planner=planner,
+                    robots=2,
+                    seed=seed,
+                    success=True,
+                    cost_m=cost,
+                    error=None,
+                )
+            )
+    rs.append(
+        dict(world="office", planner="a", robots=2, seed=9, success=False, cost_m=None, error=None)
+    )
+    cells = cell_stats(rs)
+    a = cells[("office", "a", 2)]
+    assert (a.episodes, a.successes) == (4, 3)
+    assert a.mean_cost_m == pytest.approx(11.0)
+    assert a.se_cost_m == pytest.approx(np.std([10, 14, 9], ddof=1) / math.sqrt(3))
+    assert a.ratio_to_known == pytest.approx(33 / 27)
+    diff = next(d for d in paired_diffs(rs) if (d.a, d.b) == ("a", "b"))
+    assert diff.seeds == 3 and diff.mean_diff_m == pytest.approx(-7 / 3)
+    lo, hi = stats.t.interval(0.95, 2, loc=-7 / 3, scale=stats.sem([-2, -1, -4]))
+    assert (diff.ci_low_m, diff.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
+    assert paper_ratio("office", "mrlsp", 2) == pytest.approx(145.28 / 129.48)
+    # Counting failures: the failed seed 9 (no elapsed_m: an old record) costs its steps.
+    rs[-1]["steps"] = 10
+    step_m = step_length_m("office", {"small_worlds": False})
+    assert step_m == pytest.approx(1.8 * 0.5)
+    a = cell_stats(rs, {"small_worlds": False})[("office", "a", 2)]
+    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 10 * step_m) / 4)
+    rs[-1]["elapsed_m"] = 7.0
+    a = cell_stats(rs)[("office", "a", 2)]
+    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 7) / 4)
+    assert a.ci_all_low_m < a.mean_all_m < a.ci_all_high_m
+
+
+def test_unknown_planner_renders_with_dashes_for_paper_columns(tmp_path):
+    rs = [
+        dict(world="maze", planner=p, robots=n, seed=s, success=True, cost_m=c + s, error=None)
+        for p, c in (("rl", 30.0), ("known_map", 20.0), ("mrlsp", 25.0))
+        for n in (1, 2)
+        for s in (0, 1)
+    ]
+    config = {"small_worlds": True, "env": {}}
+    leaderboard.write_all(tmp_path, rs, config)
+    text = (tmp_path / "LEADERBOARD.md").read_text()
+    rl_rows = [line for line in text.splitlines() if line.startswith("| rl |")]
+    assert any(row.endswith("| — | — |") for row in rl_rows), rl_rows  # paper costs
+    assert any(" / — " in row for row in rl_rows), rl_rows  # paper ratios
+    csv = (tmp_path / "leaderboard.csv").read_text()
+    assert "maze,rl,1,2,2,0,1.000000" in csv
+    assert (tmp_path / "cost_vs_robots_maze.png").stat().st_size > 0

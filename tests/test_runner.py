@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks import leaderboard
 from benchmarks import run as bench
+from benchmarks.records import TIMING_FIELDS, load_results, record_key
+from benchmarks.stats import step_length_m
 from mrlsp_env import grid
 from mrlsp_env.maps.world import FREE
 
@@ -146,8 +147,8 @@ def records(out):
 
 def untimed(rs):
     return sorted(
-        ({k: v for k, v in r.items() if k not in bench.TIMING_FIELDS} for r in rs),
-        key=bench.record_key,
+        ({k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in rs),
+        key=record_key,
     )
 
 
@@ -161,7 +162,7 @@ def test_tiny_run_writes_every_file(tmp_path):
     ]
     rs = records(out)
     assert len(rs) == 2 * 2 * 2 * 3
-    assert len({bench.record_key(r) for r in rs}) == len(rs)
+    assert len({record_key(r) for r in rs}) == len(rs)
     for r in rs:
         assert r["error"] is None
         assert len(r["distances_m"]) == r["robots"]
@@ -171,7 +172,7 @@ def test_tiny_run_writes_every_file(tmp_path):
             assert r["elapsed_m"] == pytest.approx(r["cost_m"])
         else:
             assert not r["success"] and r["cost_m"] is None and r["steps"] == 40
-            step_m = leaderboard.step_length_m(r["world"], {"small_worlds": True})
+            step_m = step_length_m(r["world"], {"small_worlds": True})
             assert r["elapsed_m"] == pytest.approx(40 * step_m)
     for world in ("office", "maze"):
         assert (out / f"cost_vs_robots_{world}.png").stat().st_size > 0
@@ -193,7 +194,7 @@ def test_pool_and_resume_after_a_killed_run(tmp_path):
     (resumed / "results.jsonl").write_text("".join(lines[:-1]) + lines[-1][:25])
     bench.run_benchmark(settings(resumed, workers=2), planners=PLANNERS)
     rs = records(resumed)
-    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert len(rs) == len({record_key(r) for r in rs}) == 24
     assert untimed(rs) == untimed(records(full))
     assert (resumed / "LEADERBOARD.md").read_bytes() == (full / "LEADERBOARD.md").read_bytes()
     for name in ("leaderboard.csv", "paired.csv", "scatter_office_greedy_vs_stay.png"):
@@ -225,7 +226,7 @@ def test_resume_after_sigkill(tmp_path):
     assert 3 <= len(records(killed)) < 24
     bench.run_benchmark(settings(killed), planners=PLANNERS)
     rs = records(killed)
-    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert len(rs) == len({record_key(r) for r in rs}) == 24
     assert untimed(rs) == untimed(records(full))
 
 
@@ -268,10 +269,10 @@ def interrupt_and_resume(tmp_path, backend):
     assert text.endswith("\n")
     done = records(interrupted)  # every line is whole JSON
     assert 1 <= len(done) < 24
-    assert len({bench.record_key(r) for r in done}) == len(done)
+    assert len({record_key(r) for r in done}) == len(done)
     bench.run_benchmark(settings(interrupted), planners=PLANNERS)
     rs = records(interrupted)
-    assert len(rs) == len({bench.record_key(r) for r in rs}) == 24
+    assert len(rs) == len({record_key(r) for r in rs}) == 24
     assert untimed(rs) == untimed(records(full))
 
 
@@ -279,11 +280,11 @@ def test_truncated_last_line_is_repaired_and_bad_middle_line_raises(tmp_path):
     path = tmp_path / "results.jsonl"
     good = {"world": "maze", "planner": "p", "robots": 1, "seed": 1}
     path.write_text(json.dumps(good) + "\n" + '{"world": "ma')
-    assert bench.load_results(path) == [good]
+    assert load_results(path) == [good]
     assert path.read_text() == json.dumps(good) + "\n"
     path.write_text('{"oops\n' + json.dumps(good) + "\n")
     with pytest.raises(ValueError, match=r"results.jsonl:1 is not valid JSON"):
-        bench.load_results(path)
+        load_results(path)
 
 
 def test_mismatched_config_raises_and_leaves_files(tmp_path):
@@ -314,7 +315,7 @@ def test_results_without_config_raise(tmp_path):
         ({"seeds": "2005-2000"}, "must be non-negative and ascending"),
         ({"seeds": "20x0"}, "not an integer or a range"),
         ({"robots": (0,)}, "robots must be integers from 1 to 8"),
-        ({"workers": -1}, "workers must be >= 0"),
+        ({"workers": -1}, "workers must be a non-negative integer"),
     ],
 )
 def test_bad_settings_raise_clearly(tmp_path, kwargs, message):
@@ -382,7 +383,7 @@ def test_failing_planner_is_recorded_and_the_run_goes_on(tmp_path):
     out = bench.run_benchmark(
         settings(tmp_path, planners=("flaky", "greedy"), worlds=("maze",)), planners=PLANNERS
     )
-    rs = {bench.record_key(r): r for r in records(out)}
+    rs = {record_key(r): r for r in records(out)}
     assert len(rs) == 2 * 2 * 3
     failed = [r for r in rs.values() if r["error"] is not None]
     assert sorted((r["planner"], r["seed"]) for r in failed) == [("flaky", 2001)] * 2
@@ -393,67 +394,6 @@ def test_failing_planner_is_recorded_and_the_run_goes_on(tmp_path):
         assert not r["success"]
     assert rs[("maze", "flaky", 1, 2000)]["success"]
     assert "2/3 (67%), 1 errors" in (out / "LEADERBOARD.md").read_text()
-
-
-def test_leaderboard_statistics():
-    rs = []
-    for seed, (a, b, known) in enumerate([(10.0, 12.0, 8.0), (14.0, 15.0, 10.0), (9.0, 13.0, 9.0)]):
-        for planner, cost in (("a", a), ("b", b), ("known_map", known)):
-            rs.append(
-                dict(
-                    world="office",
-                    planner=planner,
-                    robots=2,
-                    seed=seed,
-                    success=True,
-                    cost_m=cost,
-                    error=None,
-                )
-            )
-    rs.append(
-        dict(world="office", planner="a", robots=2, seed=9, success=False, cost_m=None, error=None)
-    )
-    cells = leaderboard.cell_stats(rs)
-    a = cells[("office", "a", 2)]
-    assert (a.episodes, a.successes) == (4, 3)
-    assert a.mean_cost_m == pytest.approx(11.0)
-    assert a.se_cost_m == pytest.approx(np.std([10, 14, 9], ddof=1) / math.sqrt(3))
-    assert a.ratio_to_known == pytest.approx(33 / 27)
-    diff = next(d for d in leaderboard.paired_diffs(rs) if (d.a, d.b) == ("a", "b"))
-    assert diff.seeds == 3 and diff.mean_diff_m == pytest.approx(-7 / 3)
-    from scipy import stats
-
-    lo, hi = stats.t.interval(0.95, 2, loc=-7 / 3, scale=stats.sem([-2, -1, -4]))
-    assert (diff.ci_low_m, diff.ci_high_m) == (pytest.approx(lo), pytest.approx(hi))
-    assert leaderboard.paper_ratio("office", "mrlsp", 2) == pytest.approx(145.28 / 129.48)
-    # Counting failures: the failed seed 9 (no elapsed_m: an old record) costs its steps.
-    rs[-1]["steps"] = 10
-    step_m = leaderboard.step_length_m("office", {"small_worlds": False})
-    assert step_m == pytest.approx(1.8 * 0.5)
-    a = leaderboard.cell_stats(rs, {"small_worlds": False})[("office", "a", 2)]
-    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 10 * step_m) / 4)
-    rs[-1]["elapsed_m"] = 7.0
-    a = leaderboard.cell_stats(rs)[("office", "a", 2)]
-    assert a.mean_all_m == pytest.approx((10 + 14 + 9 + 7) / 4)
-    assert a.ci_all_low_m < a.mean_all_m < a.ci_all_high_m
-
-
-def test_unknown_planner_renders_with_dashes_for_paper_columns(tmp_path):
-    rs = [
-        dict(world="maze", planner=p, robots=n, seed=s, success=True, cost_m=c + s, error=None)
-        for p, c in (("rl", 30.0), ("known_map", 20.0), ("mrlsp", 25.0))
-        for n in (1, 2)
-        for s in (0, 1)
-    ]
-    config = {"small_worlds": True, "env": {}}
-    leaderboard.write_all(tmp_path, rs, config)
-    text = (tmp_path / "LEADERBOARD.md").read_text()
-    rl_rows = [line for line in text.splitlines() if line.startswith("| rl |")]
-    assert any(row.endswith("| — | — |") for row in rl_rows), rl_rows  # paper costs
-    assert any(" / — " in row for row in rl_rows), rl_rows  # paper ratios
-    csv = (tmp_path / "leaderboard.csv").read_text()
-    assert "maze,rl,1,2,2,0,1.000000" in csv
-    assert (tmp_path / "cost_vs_robots_maze.png").stat().st_size > 0
 
 
 def test_register_planner_and_real_planners_on_small_worlds(tmp_path):
