@@ -43,7 +43,7 @@ from benchmarks import RESULTS_DIR, plots, report, stats
 from benchmarks import run as bench
 from benchmarks.episode import EpisodeSpec, PlannerFactory, record_video
 from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
-from mrlsp_env.backends import BACKENDS, map_unordered
+from mrlsp_env.backends import add_backend_arguments, map_unordered
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from mrlsp_env.seeds import parse_seeds
 
@@ -251,9 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="play every planner in every cell (default: mrlsp_100k only in office, 3 robots)",
     )
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: here)")
-    parser.add_argument("--backend", choices=BACKENDS, default="local")
-    parser.add_argument("--address", default=None, help="Ray address with --backend ray")
+    add_backend_arguments(parser)
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--max-cycles", type=int, default=None, help="step limit per episode")
     parser.add_argument("--video-seed", type=int, default=None, help="seed of the gallery")

@@ -46,7 +46,7 @@ import pickle
 import sys
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -67,7 +67,7 @@ from benchmarks.records import (
 
 # Imported from here before the runner was split (issue 17).
 from benchmarks.records import TIMING_FIELDS as TIMING_FIELDS
-from mrlsp_env.backends import BACKENDS, check_backend, map_unordered
+from mrlsp_env.backends import add_backend_arguments, check_backend, map_unordered
 from mrlsp_env.maps import generator_version
 from mrlsp_env.seeds import TEST_SEEDS_TEXT, parse_seeds
 from mrlsp_env.worlds import WORLD_KINDS
@@ -90,47 +90,99 @@ QUICK_SEEDS = "2000-2001"
 PAPER_ONLY: tuple[tuple[str, str, int], ...] = (("mrlsp_100k", "office", 3),)
 
 
+def _help(text: str) -> dict[str, str]:
+    """Field metadata holding a setting's help text (the CLI's ``--help`` reads it)."""
+    return {"help": text}
+
+
 @dataclass(frozen=True)
 class Settings:
     """Settings of one leaderboard run (the command-line arguments)."""
 
-    worlds: tuple[str, ...] = ("office", "maze")
-    """Worlds to play, from ``office`` and ``maze``."""
-    planners: tuple[str, ...] = ()
-    """Planner names from ``agents.registry.PLANNERS``; empty means every registered one."""
-    robots: tuple[int, ...] = (1, 2, 3)
-    """Team sizes."""
-    seeds: str = TEST_SEEDS
-    """World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."""
-    only: tuple[tuple[str, str, int], ...] = ()
-    """Cells ``(PLANNER, WORLD, ROBOTS)`` that limit a planner: a planner named here plays
-    only its listed world x team size cells (of those run), e.g. ``--only mrlsp_100k
-    office 3``; repeat for more cells. Other planners play every cell."""
-    workers: int = 2
-    """Worker processes; 0 runs the episodes in this process (for debugging). With
-    ``--backend ray`` and no ``--address``, the CPUs of the local Ray instance it starts
-    (0: Ray's choice: a ``ray start`` cluster on this machine, else every CPU)."""
-    backend: str = "local"
-    """Where episodes run: ``local`` (worker processes here) or ``ray`` (Ray tasks;
-    ``pip install -e ".[ray]"``). Results do not depend on it."""
-    address: str | None = None
-    """Ray address with ``--backend ray``: ``auto`` or ``ray://HOST:10001`` for a
-    cluster; by default a new local Ray instance of ``--workers`` CPUs."""
-    out: Path | None = None
-    """Results folder; ``benchmarks/results/leaderboard`` by default
-    (``leaderboard_small`` with ``--small``, ``leaderboard_quick`` with ``--quick``)."""
-    max_cycles: int | None = None
-    """Step limit of every episode; the env's default (2500) when not given."""
-    small: bool = False
-    """Play the small test-size worlds (fast; for tests)."""
-    quick: bool = False
-    """Preset that finishes in minutes: full-size worlds on the first test seeds
-    (``QUICK_SEEDS``) unless ``--seeds`` is given, and ``mrlsp_100k`` only in the office
-    with 3 robots unless ``--only`` is given; with ``--small``, the small worlds."""
-    video: tuple[str, str, int, int] | None = None
-    """Record one episode's video instead: ``WORLD PLANNER ROBOTS SEED``."""
-    progress: bool = True
-    """Show a progress bar (only when stderr is a terminal)."""
+    worlds: tuple[str, ...] = field(
+        default=("office", "maze"),
+        metadata=_help("Worlds to play, from ``office`` and ``maze``."),
+    )
+    planners: tuple[str, ...] = field(
+        default=(),
+        metadata=_help(
+            "Planner names from ``agents.registry.PLANNERS``; empty means every registered one."
+        ),
+    )
+    robots: tuple[int, ...] = field(
+        default=(1, 2, 3),
+        metadata=_help("Team sizes."),
+    )
+    seeds: str = field(
+        default=TEST_SEEDS,
+        metadata=_help(
+            "World seeds, as ranges and lists like ``2000-2099`` or ``2000,2005`` (test maps)."
+        ),
+    )
+    only: tuple[tuple[str, str, int], ...] = field(
+        default=(),
+        metadata=_help(
+            "Cells ``(PLANNER, WORLD, ROBOTS)`` that limit a planner: a planner named here "
+            "plays only its listed world x team size cells (of those run), e.g. ``--only "
+            "mrlsp_100k office 3``; repeat for more cells. Other planners play every cell."
+        ),
+    )
+    workers: int = field(
+        default=2,
+        metadata=_help(
+            "Worker processes; 0 runs the episodes in this process (for debugging). With "
+            "``--backend ray`` and no ``--address``, the CPUs of the local Ray instance it "
+            "starts (0: Ray's choice: a ``ray start`` cluster on this machine, else every "
+            "CPU)."
+        ),
+    )
+    backend: str = field(
+        default="local",
+        metadata=_help(
+            "Where episodes run: ``local`` (worker processes here) or ``ray`` (Ray tasks; "
+            '``pip install -e ".[ray]"``). Results do not depend on it.'
+        ),
+    )
+    address: str | None = field(
+        default=None,
+        metadata=_help(
+            "Ray address with ``--backend ray``: ``auto`` or ``ray://HOST:10001`` for a "
+            "cluster; by default a new local Ray instance of ``--workers`` CPUs."
+        ),
+    )
+    out: Path | None = field(
+        default=None,
+        metadata=_help(
+            "Results folder; ``benchmarks/results/leaderboard`` by default "
+            "(``leaderboard_small`` with ``--small``, ``leaderboard_quick`` with "
+            "``--quick``)."
+        ),
+    )
+    max_cycles: int | None = field(
+        default=None,
+        metadata=_help("Step limit of every episode; the env's default (2500) when not given."),
+    )
+    small: bool = field(
+        default=False,
+        metadata=_help("Play the small test-size worlds (fast; for tests)."),
+    )
+    quick: bool = field(
+        default=False,
+        metadata=_help(
+            "Preset that finishes in minutes: full-size worlds on the first test seeds "
+            "(``QUICK_SEEDS``) unless ``--seeds`` is given, and ``mrlsp_100k`` only in the "
+            "office with 3 robots unless ``--only`` is given; with ``--small``, the small "
+            "worlds."
+        ),
+    )
+    video: tuple[str, str, int, int] | None = field(
+        default=None,
+        metadata=_help("Record one episode's video instead: ``WORLD PLANNER ROBOTS SEED``."),
+    )
+    progress: bool = field(
+        default=True,
+        metadata=_help("Show a progress bar (only when stderr is a terminal)."),
+    )
 
     @property
     def small_worlds(self) -> bool:
@@ -320,22 +372,8 @@ def run_benchmark(
 
 
 def _field_help(name: str) -> str:
-    """The docstring of ``Settings.name`` (attribute docstrings are read from the source)."""
-    import ast
-    import inspect
-
-    tree = ast.parse(inspect.getsource(Settings))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    for node, after in zip(body, body[1:], strict=False):
-        if (
-            isinstance(node, ast.AnnAssign)
-            and isinstance(node.target, ast.Name)
-            and node.target.id == name
-            and isinstance(after, ast.Expr)
-            and isinstance(after.value, ast.Constant)
-        ):
-            return " ".join(str(after.value.value).split())
-    return ""
+    """The help text of ``Settings.name`` (its field metadata)."""
+    return str(next(f for f in fields(Settings) if f.name == name).metadata.get("help", ""))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -351,9 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--seeds", default=None, help=h("seeds"))
     add_only_argument(parser)
-    parser.add_argument("--workers", type=int, default=Settings.workers, help=h("workers"))
-    parser.add_argument("--backend", choices=BACKENDS, default=Settings.backend, help=h("backend"))
-    parser.add_argument("--address", default=None, help=h("address"))
+    add_backend_arguments(parser, workers=Settings.workers)
     parser.add_argument("--out", type=Path, default=None, help=h("out"))
     parser.add_argument("--max-cycles", type=int, default=None, help=h("max_cycles"))
     parser.add_argument("--small", action="store_true", help=h("small"))

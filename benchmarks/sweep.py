@@ -42,12 +42,12 @@ from typing import Any
 from benchmarks import plots, report, stats
 from benchmarks import run as bench
 from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
+from mrlsp_env.backends import add_backend_arguments
 from mrlsp_env.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from mrlsp_env.seeds import parse_seeds, refuse_test_seeds
 
 log = logging.getLogger("benchmarks.sweep")
 
-#: Seeds a sweep may not use: the test maps.
 SWEEP_FILE = "sweep.json"
 
 
@@ -382,9 +382,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--baseline", default=None, help="planner to compare with (known_map)")
     parser.add_argument("--out", type=Path, required=True, help="results folder")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: here)")
-    parser.add_argument("--backend", choices=("local", "ray"), default="local")
-    parser.add_argument("--address", default=None, help="Ray address with --backend ray")
+    add_backend_arguments(parser)
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--max-cycles", type=int, default=None, help="step limit per episode")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")

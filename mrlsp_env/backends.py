@@ -32,7 +32,13 @@ from typing import Any, TypeVar
 
 from mrlsp_env.checks import check_int
 
-__all__ = ["BACKENDS", "RAY_INSTALL_HINT", "check_backend", "map_unordered"]
+__all__ = [
+    "BACKENDS",
+    "RAY_INSTALL_HINT",
+    "add_backend_arguments",
+    "check_backend",
+    "map_unordered",
+]
 
 log = logging.getLogger(__name__)
 
@@ -104,6 +110,44 @@ def map_unordered(
     if workers == 0:
         return map(fn, items)
     return _pool_map(fn, items, workers)
+
+
+def add_backend_arguments(parser: Any, jobs: str = "episodes", workers: int = 2) -> None:
+    """Add ``--workers``, ``--backend`` and ``--address`` to an ``argparse`` parser.
+
+    Every command that runs jobs through :func:`map_unordered` (the leaderboard runner,
+    ``benchmarks.full``, the sweeps, the data generator) takes these three flags, with
+    this help.
+
+    Args:
+        parser: An ``argparse.ArgumentParser``.
+        jobs: What the jobs are, for the help text (``"episodes"``, ``"maps"``).
+        workers: The default of ``--workers``.
+    """
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=workers,
+        help=(
+            f"worker processes (default {workers}); 0 runs the {jobs} in this process (for "
+            "debugging). With --backend ray and no --address: the CPUs of the local Ray "
+            "instance it starts (0: Ray's choice)"
+        ),
+    )
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help=(
+            f"where the {jobs} run: local (worker processes here) or ray (Ray tasks; "
+            'pip install -e ".[ray]"); results do not depend on it'
+        ),
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="Ray address with --backend ray: auto, or ray://HOST:10001 for a cluster",
+    )
 
 
 # ---- local process pool ---------------------------------------------------------------

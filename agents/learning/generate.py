@@ -448,6 +448,7 @@ def load_shards(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
+    from mrlsp_env.backends import add_backend_arguments
     from mrlsp_env.seeds import parse_seeds
 
     parser = argparse.ArgumentParser(
@@ -458,13 +459,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--seeds", default="1000-1499", help="training map seeds (default 1000-1499)"
     )
     parser.add_argument("--out", type=Path, help="output folder (default data/<world>)")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument(
-        "--backend", choices=("local", "ray"), default="local", help="where maps run"
-    )
-    parser.add_argument(
-        "--address", default=None, help="Ray address with --backend ray (auto, ray://HOST:10001)"
-    )
+    add_backend_arguments(parser, jobs="maps")
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--robots", type=int, default=1, help="team size of the driving planner")
     parser.add_argument(
