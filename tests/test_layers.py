@@ -150,3 +150,31 @@ def test_no_source_file_is_over_the_size_limit(pattern, limit):
         if (n := len(f.read_text(encoding="utf-8").splitlines())) > limit
     }
     assert not long, f"files over {limit} lines; split them by responsibility: {long}"
+
+
+def test_readme_layout_names_every_module():
+    import fnmatch
+    import re
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text.split("## Layout", 1)[1].split("```")[1]
+    tokens = set(re.findall(r"[\w*./-]+", block))
+    patterns = [t for t in tokens if "*" in t]
+
+    def named(name: str) -> bool:
+        return name in tokens or any(fnmatch.fnmatch(name, p) for p in patterns)
+
+    missing = []
+    for package in PACKAGES:
+        assert f"{package}/" in tokens, f"{package}/ is not in the README's Layout"
+        for path in sorted((ROOT / package).iterdir()):
+            if path.name.startswith(("_", ".")) or path.name in ("results", "__pycache__"):
+                continue
+            if path.suffix == ".py" and not named(path.name):
+                missing.append(f"{package}/{path.name}")
+            if path.is_dir() and not named(f"{path.name}/"):
+                missing.append(f"{package}/{path.name}/")
+    for folder in ("crates/mrlsp-core/", "crates/mrlsp-py/", "docs/", "tests/", "examples/"):
+        if folder not in tokens:
+            missing.append(folder)
+    assert not missing, f"the README's Layout section does not name: {missing}"
