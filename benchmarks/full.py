@@ -277,20 +277,7 @@ def main(
         only = ()
     else:
         only = bench.paper_cells(planners)
-    settings = bench.Settings(
-        worlds=tuple(args.worlds),
-        planners=tuple(args.planners),
-        robots=tuple(args.robots),
-        seeds=args.seeds,
-        only=only,
-        workers=args.workers,
-        backend=args.backend,
-        address=args.address,
-        out=args.out,
-        max_cycles=args.max_cycles,
-        small=args.small,
-        progress=not args.no_progress,
-    )
+    settings = bench.settings_from_args(args, only=only)
     try:
         summary = run_full(
             settings, args.video_seed, not args.no_videos, args.summary, planners, command

@@ -428,6 +428,22 @@ def only_triples(
     return tuple(triples)
 
 
+def settings_from_args(args: argparse.Namespace, **overrides: Any) -> Settings:
+    """:class:`Settings` from parsed arguments: every field the namespace has, by name.
+
+    Lists become tuples, ``--no-progress`` sets ``progress``; ``overrides`` (the fields a
+    command works out itself, such as ``seeds`` or ``only``) win.
+    """
+    values: dict[str, Any] = {}
+    for f in fields(Settings):
+        if hasattr(args, f.name):
+            value = getattr(args, f.name)
+            values[f.name] = tuple(value) if isinstance(value, list) else value
+    if hasattr(args, "no_progress"):
+        values["progress"] = not args.no_progress
+    return Settings(**{**values, **overrides})
+
+
 def parse_settings(argv: Sequence[str] | None = None) -> Settings:
     """Parse the command line into :class:`Settings` (exits with a usage error if bad)."""
     parser = build_parser()
@@ -444,22 +460,7 @@ def parse_settings(argv: Sequence[str] | None = None) -> Settings:
         parse_seeds(seeds)
     except ValueError as err:
         parser.error(f"--seeds: {err}")
-    return Settings(
-        worlds=tuple(args.worlds),
-        planners=tuple(args.planners),
-        robots=tuple(args.robots),
-        seeds=seeds,
-        only=only_triples(parser, args.only),
-        workers=args.workers,
-        backend=args.backend,
-        address=args.address,
-        out=args.out,
-        max_cycles=args.max_cycles,
-        small=args.small,
-        quick=args.quick,
-        video=video,
-        progress=not args.no_progress,
-    )
+    return settings_from_args(args, seeds=seeds, only=only_triples(parser, args.only), video=video)
 
 
 def paper_cells(
