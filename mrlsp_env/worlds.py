@@ -16,7 +16,7 @@ default goal radius of 3 steps, so its goal is reached at 1 step.
 from __future__ import annotations
 
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,6 +35,7 @@ class WorldSpec:
         config_cls: The generator's config class; ``config_cls.small()`` is the small
             test-size world.
         env_module: Name of the env module (``mrlsp_env.office_v0``).
+        grid_shape: ``config -> (rows, cols)`` of the worlds a config makes.
         small_env_kwargs: Env keyword arguments the small world needs.
     """
 
@@ -42,6 +43,7 @@ class WorldSpec:
     generator: types.ModuleType
     config_cls: type
     env_module: str
+    grid_shape: Callable[[Any], tuple[int, int]]
     small_env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     def config(self, small: bool = False) -> Any:
@@ -60,9 +62,20 @@ class WorldSpec:
 
 
 _SPECS: dict[str, WorldSpec] = {
-    "office": WorldSpec("office", office, office.OfficeConfig, "mrlsp_env.office_v0"),
+    "office": WorldSpec(
+        "office",
+        office,
+        office.OfficeConfig,
+        "mrlsp_env.office_v0",
+        lambda cfg: (int(cfg.rows), int(cfg.cols)),
+    ),
     "maze": WorldSpec(
-        "maze", maze, maze.MazeConfig, "mrlsp_env.maze_v0", {"goal_radius_steps": 1.0}
+        "maze",
+        maze,
+        maze.MazeConfig,
+        "mrlsp_env.maze_v0",
+        maze.grid_shape,
+        {"goal_radius_steps": 1.0},
     ),
 }
 #: The world kinds, in the order tables list them.

@@ -16,19 +16,12 @@ import numpy as np
 from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
+from mrlsp_env import worlds
 from mrlsp_env.envs.config import RENDER_MODES, NavConfig
 from mrlsp_env.envs.model import SimState, Simulator
-from mrlsp_env.maps import generate, maze, office
+from mrlsp_env.maps import generate
 from mrlsp_env.maps.common import check_seed
 from mrlsp_env.maps.world import World
-
-_WORLD_CONFIGS: dict[str, type] = {"office": office.OfficeConfig, "maze": maze.MazeConfig}
-
-
-def _world_shape(kind: str, cfg: Any) -> tuple[int, int]:
-    if kind == "office":
-        return cfg.rows, cfg.cols
-    return maze.grid_shape(cfg)
 
 
 def _check_world_seeds(world_seeds: Iterable[int] | None) -> tuple[int, ...] | None:
@@ -96,13 +89,10 @@ class NavigationEnv(ParallelEnv):
         **kwargs: Any,
     ) -> None:
         """Check the settings and build the spaces once."""
-        if world_kind not in _WORLD_CONFIGS:
-            raise ValueError(
-                f"world_kind must be one of {sorted(_WORLD_CONFIGS)}, got {world_kind!r}"
-            )
+        world_spec = worlds.spec(world_kind)
         name = f"{world_kind}_v0"
         self.cfg = NavConfig.from_kwargs(name, kwargs)
-        config_type = _WORLD_CONFIGS[world_kind]
+        config_type = world_spec.config_cls
         if world_config is None:
             world_config = config_type()
         if not isinstance(world_config, config_type):
@@ -131,7 +121,7 @@ class NavigationEnv(ParallelEnv):
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         resolution_m = float(world_config.resolution_m)
-        rows, cols = _world_shape(world_kind, world_config)
+        rows, cols = world_spec.grid_shape(world_config)
         self._extent_m = np.array([cols * resolution_m, rows * resolution_m], dtype=np.float32)
         self._sim = Simulator(self.cfg, resolution_m)
         self._observation_space = self._build_observation_space(rows, cols)
