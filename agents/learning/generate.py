@@ -30,6 +30,7 @@ import logging
 import os
 import sys
 import time
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -286,8 +287,8 @@ def _read_shard(path: Path) -> dict[str, np.ndarray] | None:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in (*SAMPLE_FIELDS, "episode")}
-    except (OSError, ValueError, KeyError, EOFError):
-        return None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None  # missing, torn (BadZipFile), or holding pickled objects (ValueError)
     sizes = {len(arrays[name]) for name in SAMPLE_FIELDS}
     return arrays if len(sizes) == 1 else None
 
@@ -362,7 +363,17 @@ def generate(
     out.mkdir(parents=True, exist_ok=True)
     manifest = _check_manifest(out, settings)
     maps: dict[str, Any] = manifest["maps"]
-    todo = [s for s in seeds if str(s) not in maps or _read_shard(shard_path(out, s)) is None]
+    todo = [s for s in seeds if str(s) not in maps]
+    torn = [s for s in seeds if str(s) in maps and _read_shard(shard_path(out, s)) is None]
+    if torn:
+        _log.warning(
+            "%s: the shards of %d map(s) listed in the manifest are missing or unreadable "
+            "(an interrupted or damaged run), so they are generated again: seeds %s",
+            out,
+            len(torn),
+            torn[:10],
+        )
+        todo = [s for s in seeds if s in set(todo) | set(torn)]
     manifest["seeds"] = sorted(set(manifest.get("seeds", [])) | set(seeds))
     jobs = [(settings, s) for s in todo]
     started = time.perf_counter()
