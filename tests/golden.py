@@ -13,6 +13,11 @@ Parts (each a JSON file under ``tests/golden/``):
 - ``transcripts``: a SHA-256 of 50 seeded random-action steps (every observation array,
   including the panoramas, rewards, terminations, truncations and infos) per env
   configuration: both worlds, camera on and off, 1-3 robots.
+- ``panoramas``: a SHA-256 of the camera's bytes at fixed poses (the start, the goal and
+  four free cells drawn with a fixed seed) of one map per world, at the env's default
+  camera size.
+- ``decisions``: every registered planner's actions over a short seeded episode (small
+  worlds, 1 and 3 robots): the number of steps and a SHA-256 of the action sequence.
 - ``episodes``: the records of a small leaderboard slice (every registered planner, small
   worlds, 1-3 robots, four test seeds) with their timing fields removed and floats rounded
   to 9 significant digits.
@@ -31,7 +36,7 @@ from typing import Any
 import numpy as np
 
 GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
-PARTS: tuple[str, ...] = ("worlds", "transcripts", "episodes")
+PARTS: tuple[str, ...] = ("worlds", "transcripts", "panoramas", "decisions", "episodes")
 WORLD_SEEDS: tuple[int, ...] = (1000, 1001, 1499, 1500, 1599, 2000, 2050, 2099)
 TRANSCRIPT_STEPS = 50
 #: Small-world seeds where the optimistic planner explores (8-46 steps), so the learned
@@ -101,6 +106,69 @@ def transcripts() -> dict[str, str]:
     }
 
 
+def panoramas() -> dict[str, str]:
+    """``{"WORLD/SEED/POSE": hash}`` of panoramas at fixed poses (default camera size)."""
+    from mrlsp_env import maps, sensing
+
+    out = {}
+    for world in ("office", "maze"):
+        for seed in (2000, 1500):
+            w = maps.generate(world, seed)
+            camera = sensing.Camera(resolution_m=w.resolution_m, threads=1)
+            free = np.argwhere(w.occupancy == 0)
+            picks = free[np.random.default_rng(seed).choice(len(free), 4, replace=False)]
+            poses = {
+                "start": (w.start.y / w.resolution_m, w.start.x / w.resolution_m),
+                "goal": (w.goal.y / w.resolution_m, w.goal.x / w.resolution_m),
+                **{f"free{k}": (float(r), float(c)) for k, (r, c) in enumerate(picks)},
+            }
+            images = camera.render(w.semantic, list(poses.values()))
+            for name, image in zip(poses, images, strict=True):
+                key = f"{world}/{seed}/{name}"
+                out[key] = hashlib.sha256(np.ascontiguousarray(image).tobytes()).hexdigest()
+    return out
+
+
+#: Small-world seeds where every planner has choices to make (the goal is not in view).
+DECISION_SEEDS = {"office": 2015, "maze": 2008}
+DECISION_STEPS = 40
+
+
+def decisions() -> dict[str, Any]:
+    """``{"WORLD/PLANNER/ROBOTS": {"steps", "actions_sha256"}}`` of short seeded episodes."""
+    from agents.protocol import TaskInfo
+    from benchmarks import run as bench
+    from benchmarks.episode import EpisodeSpec, make_env, make_planner
+
+    out: dict[str, Any] = {}
+    for name in sorted(bench.registered_planners()):
+        for world in ("office", "maze"):
+            for robots in (1, 3):
+                spec = EpisodeSpec(
+                    world,
+                    name,
+                    robots,
+                    DECISION_SEEDS[world],
+                    dict(bench.world_spec(world).small_env_kwargs),
+                    True,
+                )
+                planner = make_planner(spec)
+                env = make_env(spec, camera=bool(planner.needs_camera))
+                observations, _ = env.reset(seed=spec.seed)
+                world_arg = env.world if planner.uses_true_world else None
+                planner.reset(TaskInfo.from_env(env), world=world_arg, seed=spec.seed)
+                h = hashlib.sha256()
+                steps = 0
+                while env.agents and steps < DECISION_STEPS:
+                    actions = planner.act(observations)
+                    h.update(repr(sorted(actions.items())).encode())
+                    observations, *_ = env.step(actions)
+                    steps += 1
+                env.close()
+                out[f"{world}/{name}/{robots}"] = {"steps": steps, "actions_sha256": h.hexdigest()}
+    return out
+
+
 def _rounded(value: Any) -> Any:
     if isinstance(value, float):
         return float(f"{value:.9g}")
@@ -135,7 +203,13 @@ def episodes(workers: int = 2) -> dict[str, Any]:
     return dict(sorted(out.items()))
 
 
-COMPUTE = {"worlds": world_fingerprints, "transcripts": transcripts, "episodes": episodes}
+COMPUTE = {
+    "worlds": world_fingerprints,
+    "transcripts": transcripts,
+    "panoramas": panoramas,
+    "decisions": decisions,
+    "episodes": episodes,
+}
 
 
 def path(part: str) -> Path:

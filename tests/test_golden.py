@@ -6,8 +6,8 @@ import pytest
 from tests import golden
 
 
-@pytest.mark.parametrize("part", ["worlds", "transcripts"])
-def test_worlds_and_env_transcripts_match_the_golden_record(part):
+@pytest.mark.parametrize("part", ["worlds", "transcripts", "panoramas", "decisions"])
+def test_worlds_transcripts_panoramas_and_decisions_match_the_golden_record(part):
     diff = golden.differences(part, golden.COMPUTE[part]())
     assert not diff, golden.message(part, diff)
 
