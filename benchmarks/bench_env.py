@@ -39,7 +39,7 @@ import gymnasium
 import numpy as np
 import pettingzoo
 
-from benchmarks import RESULTS_DIR
+from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__, make
 from mrlsp_env.envs.model import Simulator
@@ -366,11 +366,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=0.5, help="time slice per case per round")
     parser.add_argument("--rounds", type=int, default=10, help="interleaved rounds")
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     result = {
         "command": "python -m benchmarks.bench_env"
         + "".join(f" {a}" for a in (sys.argv[1:] if argv is None else argv)),
         "commit": _git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": _machine(),
         **run(args.seconds, args.rounds),

@@ -31,7 +31,7 @@ import numpy as np
 import scipy
 from scipy.sparse.csgraph import dijkstra
 
-from benchmarks import RESULTS_DIR
+from benchmarks import RESULTS_DIR, provenance
 from benchmarks.baselines import distance_field_scipy, grid_graph
 from mrlsp_env import __version__, grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
@@ -295,11 +295,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=20, help="timings per implementation")
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     result = {
         "command": "python -m benchmarks.bench_grid"
         + "".join(f" {a}" for a in (argv or sys.argv[1:])),
         "commit": _git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.platform()}, {os.cpu_count()} CPUs,"
         f" Python {platform.python_version()}, numpy {np.__version__},"

@@ -34,7 +34,7 @@ from agents import lsp
 from agents.learning.estimator import SubgoalEstimator, shipped_weights
 from agents.learning.features import subgoal_inputs
 from agents.learning.model import SubgoalNet
-from benchmarks import RESULTS_DIR
+from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
@@ -156,11 +156,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--out", type=Path, default=RESULTS)
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     result = {
         "command": "python -m benchmarks.bench_learning"
         + "".join(f" {a}" for a in (argv or sys.argv[1:])),
         "commit": _git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
         f"{platform.python_version()}, torch {torch.__version__}, mrlsp-env {__version__}",

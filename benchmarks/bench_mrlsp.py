@@ -32,7 +32,7 @@ import numpy as np
 
 from agents.lsp import SubgoalProps
 from agents.mrlsp_search import plan
-from benchmarks import RESULTS_DIR
+from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
@@ -178,10 +178,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--instances", type=int, default=4, help="synthetic inputs per case")
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
     if args.memory_child:
         _memory_child()
         return 0
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     pinning = _pin_one_core()
     cases = []
     for robots, samples, target, cpp in (*CASES, LARGE):
@@ -191,6 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "command": "python -m benchmarks.bench_mrlsp"
         + "".join(f" {a}" for a in (argv or sys.argv[1:])),
         "commit": _git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
         f"{platform.python_version()}, mrlsp-env {__version__}",

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks import RESULTS_DIR
+from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
 from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
@@ -143,6 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.bench_planner_step")
     parser.add_argument("--seeds", default="1500-1504", help="validation seeds (default 1500-1504)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
     try:
         seeds = parse_seeds(args.seeds)
@@ -150,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--seeds: {err}")
     if any(2000 <= s < 2100 for s in seeds):
         parser.error("--seeds: 2000-2099 are the test maps; measure on 1000-1999")
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     pinning = _pin_one_core()
     import torch
 
@@ -167,6 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "command": "python -m benchmarks.bench_planner_step"
         + ("" if argv is None and len(sys.argv) <= 1 else " " + " ".join(argv or sys.argv[1:])),
         "commit": _git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
         f"{platform.python_version()}, mrlsp-env {__version__}",

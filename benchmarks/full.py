@@ -23,6 +23,11 @@ Everything resumes: an interrupted run (Ctrl-C, a killed process) started again 
 only the missing episodes and videos. Workers (local processes or Ray tasks) send the
 videos' bytes back; only this process writes files. ``--small`` plays the small
 test-size worlds (for trying it out in a minute).
+
+Into ``benchmarks/results/`` (the default) it writes only from a git tree without
+uncommitted changes to tracked files, unless ``--allow-dirty`` is given; ``run_info.json``
+records the commit and, for a dirty tree, a SHA-256 of ``git diff HEAD``
+(:mod:`benchmarks.provenance`).
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks import RESULTS_DIR, plots, report, stats
+from benchmarks import RESULTS_DIR, plots, provenance, report, stats
 from benchmarks import run as bench
 from benchmarks.episode import EpisodeSpec, PlannerFactory, record_video
 from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
@@ -206,6 +211,8 @@ def run_full(
         The path of the summary page.
     """
     started = time.perf_counter()
+    if summary is not None:  # a page outside the results folder: its own check
+        provenance.check_clean(Path(summary).parent, settings.allow_dirty)
     planners = bench.registered_planners() if planners is None else planners
     out = bench.run_benchmark(settings, planners, command=command)
     episodes_s = time.perf_counter() - started
@@ -258,6 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-videos", action="store_true", help="skip the video gallery")
     parser.add_argument("--summary", type=Path, default=None, help="path of the summary page")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    provenance.add_allow_dirty_argument(parser)
     return parser
 
 

@@ -31,6 +31,10 @@ the finished episodes are on disk and the same command resumes.
 A planner that raises is recorded with its error (type, message, traceback tail) and
 the run goes on; the leaderboard counts such an episode as a failure.
 
+Into ``benchmarks/results/`` a run writes only from a git tree without uncommitted
+changes to tracked files, unless ``--allow-dirty`` is given (:mod:`benchmarks.provenance`);
+``run_info.json`` records the commit and, for a dirty tree, a SHA-256 of ``git diff HEAD``.
+
 The runner's parts, from the bottom up: :mod:`benchmarks.records` (the results folder),
 :mod:`benchmarks.episode` (one episode in a worker) and this module (the settings, the
 run and the command line), which ends a run with :func:`benchmarks.leaderboard.write_all`.
@@ -52,7 +56,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from benchmarks import RESULTS_DIR, leaderboard, report
+from benchmarks import RESULTS_DIR, leaderboard, provenance, report
 from benchmarks.episode import EpisodeSpec, PlannerFactory, record_video, run_episode
 from benchmarks.records import (
     CONFIG_FILE,
@@ -182,6 +186,13 @@ class Settings:
     progress: bool = field(
         default=True,
         metadata=_help("Show a progress bar (only when stderr is a terminal)."),
+    )
+    allow_dirty: bool = field(
+        default=False,
+        metadata=_help(
+            "Write into ``benchmarks/results/`` from a git tree with uncommitted changes to "
+            "tracked files, recording a SHA-256 of ``git diff HEAD`` in ``run_info.json``."
+        ),
     )
 
     @property
@@ -313,6 +324,8 @@ def run_benchmark(
 
     Raises:
         ValueError: Unknown names, malformed seeds, or a folder of other settings.
+        benchmarks.provenance.DirtyTreeError: ``out`` is under ``benchmarks/results/``,
+            the git tree is dirty and ``settings.allow_dirty`` is false (a ``ValueError``).
         RuntimeError: ``backend="ray"`` without Ray installed.
         KeyboardInterrupt: Ctrl-C; the episodes finished so far are in
             ``results.jsonl`` and the same call resumes.
@@ -323,6 +336,7 @@ def run_benchmark(
     planners = registered_planners() if planners is None else planners
     specs = episode_specs(settings, planners)
     out = settings.out_dir
+    source = provenance.check_clean(out, settings.allow_dirty)
     config = run_config(settings)
     check_config(out, config)
     results_path = out / RESULTS_FILE
@@ -363,6 +377,7 @@ def run_benchmark(
             "workers": settings.workers,
             "backend": settings.backend,
             "address": settings.address,
+            "provenance": source,
         },
     )
     return out
@@ -400,6 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--no-progress", action="store_true", help="hide the progress bar (shown on terminals)"
     )
+    parser.add_argument("--allow-dirty", action="store_true", help=h("allow_dirty"))
     return parser
 
 
@@ -485,7 +501,11 @@ def quick_defaults(
 
 
 def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None = None) -> Path:
-    """Record the episode named by ``settings.video`` to ``OUT/videos/``."""
+    """Record the episode named by ``settings.video`` to ``OUT/videos/``.
+
+    Into ``benchmarks/results/`` only as :func:`run_benchmark` writes there (a clean git
+    tree, or ``settings.allow_dirty``).
+    """
     if settings.video is None:
         raise ValueError("settings.video is not set")
     world, planner, robots, seed = settings.video
@@ -494,6 +514,7 @@ def run_video(settings: Settings, planners: Mapping[str, PlannerFactory] | None 
         settings, worlds=(world,), planners=(planner,), robots=(robots,), seeds=str(seed)
     )
     (spec,) = episode_specs(single, planners)
+    provenance.check_clean(settings.out_dir, settings.allow_dirty)
     path = settings.out_dir / "videos" / f"{world}_{planner}_{robots}robots_{seed}.mp4"
     summary = record_video(spec, path)
     log.info("wrote %s (%d frames)", path, summary["frames"])

@@ -20,7 +20,9 @@ new variants), the same backends (``--backend ray``) and the leaderboard files. 
 ``sweep.md`` has one row per setting: success rate, mean cost on successes, mean cost
 counting failures and, with ``--baseline``, the ratio of cost to the baseline's on the
 seeds where both succeeded; ``sweep.png`` plots mean cost on successes (95% CI) against
-the first ``--param``, one line per value of the others (and team size).
+the first ``--param``, one line per value of the others (and team size). As the runner,
+it writes into ``benchmarks/results/`` only from a clean git tree or with ``--allow-dirty``
+(:mod:`benchmarks.provenance`).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmarks import plots, report, stats
+from benchmarks import plots, provenance, report, stats
 from benchmarks import run as bench
 from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
 from mrlsp_env.backends import add_backend_arguments
@@ -70,6 +72,8 @@ class SweepSettings:
         small: Play the small test-size worlds.
         max_cycles: Step limit of every episode (the env's default when ``None``).
         progress: Show a progress bar on terminals.
+        allow_dirty: Write into ``benchmarks/results/`` from a dirty git tree, recording
+            a SHA-256 of ``git diff HEAD`` (:func:`benchmarks.provenance.check_clean`).
     """
 
     world: str
@@ -85,6 +89,7 @@ class SweepSettings:
     small: bool = False
     max_cycles: int | None = None
     progress: bool = True
+    allow_dirty: bool = False
 
 
 def parse_value(text: str) -> Any:
@@ -336,6 +341,7 @@ def run_sweep(settings: SweepSettings, command: str | None = None) -> Path:
         max_cycles=settings.max_cycles,
         small=settings.small,
         progress=settings.progress,
+        allow_dirty=settings.allow_dirty,
     )
     out = bench.run_benchmark(run_settings, planners=planners, command=command)
     records = [
@@ -386,6 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--small", action="store_true", help="small test-size worlds")
     parser.add_argument("--max-cycles", type=int, default=None, help="step limit per episode")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    provenance.add_allow_dirty_argument(parser)
     return parser
 
 
@@ -412,6 +419,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             small=args.small,
             max_cycles=args.max_cycles,
             progress=not args.no_progress,
+            allow_dirty=args.allow_dirty,
         )
         out = run_sweep(settings, command=command)
     except (ValueError, RuntimeError) as err:

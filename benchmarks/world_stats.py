@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks import RESULTS_DIR, leaderboard
+from benchmarks import RESULTS_DIR, leaderboard, provenance
 from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, maze, office
@@ -380,11 +380,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         " (default 1000-1599, training and validation maps; '' for none)",
     )
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
+    provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     result = {
         "command": "python -m benchmarks.world_stats"
         + "".join(f" {a}" for a in (sys.argv[1:] if argv is None else argv)),
         "commit": leaderboard._git_commit(),
+        "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": leaderboard.machine(),
         "reference": {
