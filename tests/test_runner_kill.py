@@ -141,6 +141,7 @@ def kill_and_resume(tmp_path: Path, uninterrupted: Path, kills: int, seed: int) 
             with open(results, "a") as f:
                 f.write(line[: int(rng.integers(1, len(line)))])
             torn = True
+    done = len(whole_records(results))
     finished = subprocess.run(
         [sys.executable, "-c", INTERRUPTED_CLI, *ARGV, "--out", str(out)],
         cwd=ROOT,
@@ -150,6 +151,8 @@ def kill_and_resume(tmp_path: Path, uninterrupted: Path, kills: int, seed: int) 
         timeout=180,
     )
     assert finished.returncode == 0, finished.stderr
+    run_info = json.loads((out / "run_info.json").read_text())
+    assert run_info["run"]["episodes_run"] == EPISODES - done  # the missing ones, no more
     rs = records(out)
     assert len(rs) == len({record_key(r) for r in rs}) == EPISODES
     assert untimed(rs) == untimed(records(uninterrupted))
@@ -183,6 +186,8 @@ def test_power_cut_mid_line_is_repaired_and_the_run_completes(tmp_path, uninterr
     with caplog.at_level(logging.WARNING, logger="benchmarks.records"):
         bench.run_benchmark(settings(out), planners=PLANNERS)
     assert any(TORN in r.getMessage() and r.levelno == logging.WARNING for r in caplog.records)
+    run_info = json.loads((out / "run_info.json").read_text())
+    assert run_info["run"]["episodes_run"] == EPISODES - len(done)  # no finished one lost
     rs = records(out)
     assert len(rs) == len({record_key(r) for r in rs}) == EPISODES
     assert untimed(rs) == untimed(records(uninterrupted))
