@@ -102,6 +102,7 @@ def test_the_runner_refuses_then_records_the_diff_hash(repo, capsys):
         ("benchmarks.bench_mrlsp", []),
         ("benchmarks.bench_planner_step", []),
         ("benchmarks.world_stats", []),
+        ("benchmarks.soak", []),
         ("benchmarks.full", ["--small", "--no-videos"]),
         (
             "benchmarks.sweep",
