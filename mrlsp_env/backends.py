@@ -26,7 +26,10 @@ import concurrent.futures
 import importlib.util
 import logging
 import multiprocessing
+import os
 import signal
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
@@ -153,15 +156,36 @@ def add_backend_arguments(parser: Any, jobs: str = "episodes", workers: int = 2)
 # ---- local process pool ---------------------------------------------------------------
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C reaches the whole process group; the driver handles it."""
+#: How often a worker checks that its driver is still alive [s].
+PARENT_CHECK_S = 0.5
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Exit this worker when its driver is gone (killed with SIGKILL, say)."""
+    while True:
+        time.sleep(PARENT_CHECK_S)
+        if os.getppid() != parent:
+            os._exit(1)  # the driver is gone: nobody will read this worker's results
+
+
+def _worker_init() -> None:
+    """Worker initializer.
+
+    Ctrl-C reaches the whole process group and the driver handles it, so workers ignore
+    SIGINT. A driver killed outright (SIGKILL, the OOM killer) cannot stop its workers,
+    so each one watches its parent and exits when the driver is gone, instead of
+    finishing its job as an orphan.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(
+        target=_exit_with_parent, args=(os.getppid(),), name="parent-watch", daemon=True
+    ).start()
 
 
 def _pool_map(fn: Callable[[T], R], items: Sequence[T], workers: int) -> Iterator[R]:
     context = multiprocessing.get_context("spawn")
     pool = concurrent.futures.ProcessPoolExecutor(
-        min(workers, len(items)), mp_context=context, initializer=_ignore_sigint
+        min(workers, len(items)), mp_context=context, initializer=_worker_init
     )
     futures = [pool.submit(fn, item) for item in items]
     yielded: set[concurrent.futures.Future] = set()

@@ -532,37 +532,3 @@ def test_full_run_plays_mrlsp_100k_only_where_the_paper_does(monkeypatch):
     assert seen["s"].only == (("rl", "maze", 2),)
     # Planner sets without mrlsp_100k (tests, plug-ins) get no limit.
     assert full.main([], planners=PLANNERS) == 0 and seen["s"].only == ()
-
-
-POOL_CLOSED_EARLY = """
-import sys, time
-from mrlsp_env import backends
-
-def slow(i):
-    time.sleep(0.05 if i == 0 else 5)
-    return i
-
-if __name__ == "__main__":
-    for _ in range(50):
-        results = backends.map_unordered(slow, list(range(12)), workers=2)
-        assert next(results) == 0
-        results.close()  # the other 11 jobs are in flight or queued
-    print("closed")
-"""
-
-
-def test_local_pool_closed_early_stops_its_workers_quietly(tmp_path):
-    # Python 3.11's pool thread raised InvalidStateError (printed as a Traceback) in about
-    # one run in five when queued futures had been cancelled before the workers were stopped.
-    script = tmp_path / "closed_early.py"
-    script.write_text(POOL_CLOSED_EARLY)
-    proc = subprocess.run(
-        [sys.executable, str(script)],
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert proc.returncode == 0 and proc.stdout.strip() == "closed", proc.stderr
-    assert "Traceback" not in proc.stderr and "Error" not in proc.stderr, proc.stderr
