@@ -9,11 +9,21 @@ from __future__ import annotations
 import io
 import itertools
 import math
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from benchmarks.report import robots_label
 from benchmarks.stats import KNOWN_MAP, CellStats, success_costs
+
+
+def _file_name(name: str) -> str:
+    """``name`` with path separators and other unsafe characters as ``_``.
+
+    Planner variants of a sweep may hold any setting value, such as a weights path
+    (``lsa_lsp[weights='data/net.pt']``); a plot's file must stay in the results folder.
+    """
+    return re.sub(r"[^\w.,=+'\[\]-]", "_", name)
 
 
 def plot_names(
@@ -25,7 +35,7 @@ def plot_names(
     for world in sorted({w for w, _, _ in cells}):
         planners = sorted({p for w, p, _ in cells if w == world})
         for a, b in itertools.combinations(planners, 2):
-            scatters.append((world, a, b, f"scatter_{world}_{a}_vs_{b}.png"))
+            scatters.append((world, a, b, _file_name(f"scatter_{world}_{a}_vs_{b}.png")))
         team_plots[world] = f"cost_vs_robots_{world}.png"
     return scatters, team_plots
 

@@ -195,3 +195,26 @@ def test_unknown_planner_renders_with_dashes_for_paper_columns(tmp_path):
     csv = (tmp_path / "leaderboard.csv").read_text()
     assert "maze,rl,1,2,2,0,1.000000" in csv
     assert (tmp_path / "cost_vs_robots_maze.png").stat().st_size > 0
+
+
+def test_plot_files_of_variants_with_paths_stay_in_the_folder():
+    from benchmarks.plots import plot_names
+    from benchmarks.stats import cell_stats
+
+    records = [
+        {
+            "world": "office",
+            "planner": p,
+            "robots": 1,
+            "seed": 2000,
+            "success": True,
+            "cost_m": 1.0,
+            "elapsed_m": 1.0,
+            "error": None,
+        }
+        for p in ("lsa_lsp[weights='data/net.pt']", "optimistic")
+    ]
+    scatters, _ = plot_names(cell_stats(records))
+    assert [f for *_, f in scatters] == [
+        "scatter_office_lsa_lsp[weights='data_net.pt']_vs_optimistic.png"
+    ]
