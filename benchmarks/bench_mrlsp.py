@@ -7,8 +7,9 @@ Run::
 It writes ``benchmarks/results/mrlsp.json`` and ``mrlsp.md``: the median time of one
 planning call over 7 synthetic subgoals (random ``P_S``, ``R_S``, ``R_E``, Euclidean
 distances between random points) for 1, 2 and 3 robots at 15,000 samples and 3 robots at
-100,000, pinned to one CPU core, against issue 6's targets (and the authors' C++ planner's
-times it quotes). Peak memory of the 100,000-sample call is measured in a fresh
+100,000, pinned to one CPU core, against issue 6's targets. The authors' C++ planner's times
+that issue 6 quotes were not measured here, so they stand apart from the measured table,
+labelled as quoted with their source. Peak memory of the 100,000-sample call is measured in a fresh
 subprocess as the growth of its peak resident set size over the call, next to the
 bytes the search tree itself held.
 """
@@ -39,9 +40,17 @@ from mrlsp_env.io import atomic_write_json, atomic_write_text
 
 RESULTS = RESULTS_DIR
 
-#: (robots, samples, target median [ms], authors' C++ planner [ms] or None).
-CASES = ((1, 15_000, 2.0, 470.0), (2, 15_000, 5.0, 730.0), (3, 15_000, 20.0, 1660.0))
-LARGE = (3, 100_000, 150.0, None)
+#: (robots, samples, target median [ms]).
+CASES = ((1, 15_000, 2.0), (2, 15_000, 5.0), (3, 15_000, 20.0))
+LARGE = (3, 100_000, 150.0)
+#: Quoted, not measured here: the authors' C++ planner on comparable synthetic inputs, as
+#: issue 6 ("MR-LSP") reports it, timed by that issue's author on their own machine.
+QUOTED_CPP = (
+    "Quoted, not measured here (issue 6, timed by its author on comparable synthetic inputs "
+    "on another machine): the authors' C++ planner takes about 470, 730 and 1,660 ms per call "
+    "with 15,000 samples and 1, 2, 3 robots, and 11 s and 1.9 GB with 100,000 samples and 3 "
+    "robots."
+)
 MEMORY_TARGET_MB = 200.0
 NUM_SUBGOALS = 7
 
@@ -148,16 +157,14 @@ def _markdown(result: dict) -> str:
         "One planning call (`agents.mrlsp_search.plan`), median over "
         f"{result['cases'][0]['calls']} calls (several synthetic instances, repeated).",
         "",
-        "| robots | samples | median [ms] | min-max [ms] | target [ms] | authors' C++ [ms] "
-        "| tree nodes |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
+        "| robots | samples | median [ms] | min-max [ms] | target [ms] | tree nodes |",
+        "|---:|---:|---:|---:|---:|---:|",
     ]
     for r in result["cases"]:
-        cpp = "-" if r["cpp_ms"] is None else f"{r['cpp_ms']:.0f}"
         ok = "ok" if r["median_ms"] <= r["target_ms"] else "MISSED"
         lines.append(
             f"| {r['robots']} | {r['samples']} | {r['median_ms']:.2f} | "
-            f"{r['min_ms']:.2f}-{r['max_ms']:.2f} | {r['target_ms']:.0f} ({ok}) | {cpp} | "
+            f"{r['min_ms']:.2f}-{r['max_ms']:.2f} | {r['target_ms']:.0f} ({ok}) | "
             f"{r['median_nodes']:.0f} |"
         )
     mem = result["memory"]
@@ -167,6 +174,8 @@ def _markdown(result: dict) -> str:
         f"during the call exceeded the RSS before it by {mem['rss_growth_mb']:.1f} MB (process "
         f"peak {mem['max_rss_mb']:.1f} MB, imports included); the tree "
         f"held {mem['tree_mb']:.1f} MB in {mem['nodes']} nodes; target {MEMORY_TARGET_MB:.0f} MB.",
+        "",
+        result.get("quoted", QUOTED_CPP),
     ]
     return "\n".join(lines) + "\n"
 
@@ -186,9 +195,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
     pinning = _pin_one_core()
     cases = []
-    for robots, samples, target, cpp in (*CASES, LARGE):
+    for robots, samples, target in (*CASES, LARGE):
         row = bench_case(robots, samples, args.repeats, args.instances)
-        cases.append({**row, "target_ms": target, "cpp_ms": cpp})
+        cases.append({**row, "target_ms": target})
     result = {
         "command": "python -m benchmarks.bench_mrlsp"
         + "".join(f" {a}" for a in (argv or sys.argv[1:])),
@@ -200,6 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "pinning": pinning,
         "cases": cases,
         "memory": {**bench_memory(), "target_mb": MEMORY_TARGET_MB},
+        "quoted": QUOTED_CPP,
     }
     atomic_write_json(args.out / "mrlsp.json", result)
     atomic_write_text(args.out / "mrlsp.md", _markdown(result))
