@@ -13,6 +13,7 @@ assignment on the LSP costs; LSP with one robot) or :class:`agents.mrlsp.MRLSPCh
 
 from __future__ import annotations
 
+import inspect
 import os
 import time
 from dataclasses import dataclass
@@ -318,6 +319,20 @@ class LearnedRule:
         self.last_costs = np.zeros((0, 0))
         self.last_kept_ids: list[int] = []
         self.last_kept_commitment = False
+
+    @classmethod
+    def from_arguments(cls, choice: Any, label: str, arguments: dict[str, Any]) -> LearnedRule:
+        """The rule of a planner whose ``__init__`` takes the rule's settings by name.
+
+        Args:
+            choice: The planner's choice object.
+            label: The planner's name in error messages.
+            arguments: The planner's arguments (its ``locals()``); the ones that are
+                settings of this rule (the parameters of ``__init__`` after ``label``)
+                are passed on, the others ignored.
+        """
+        names = list(inspect.signature(cls.__init__).parameters)[3:]
+        return cls(choice, label, **{name: arguments[name] for name in names})
 
     def __getattr__(self, attribute: str) -> Any:
         """The choice's public attributes (MR-LSP's ``samples``, ``last_decision``, ...)."""

@@ -97,20 +97,5 @@ class LSALSPAgent(FrontierAgent):
         p_logit_bias: float = 0.0,
     ) -> None:
         """Build the learned rule with LSA-LSP's choice."""
-        rule = LearnedRule(
-            LSPChoice(),
-            type(self).__name__,
-            weights,
-            max_subgoals,
-            estimator,
-            correct_low_prob,
-            tie_tolerance=tie_tolerance,
-            commit_margin=commit_margin,
-            commit_fraction=commit_fraction,
-            lineage=lineage,
-            min_exploration_cost=min_exploration_cost,
-            watchdog_window=watchdog_window,
-            reestimate_ratio=reestimate_ratio,
-            p_logit_bias=p_logit_bias,
-        )
+        rule = LearnedRule.from_arguments(LSPChoice(), type(self).__name__, locals())
         super().__init__(rule, inflation_radius_cells)
