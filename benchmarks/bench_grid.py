@@ -20,7 +20,6 @@ import datetime
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -210,25 +209,11 @@ def bench_generation(seeds: Sequence[int]) -> dict[str, object]:
 
 
 def _git_commit() -> str:
-    try:
-        root = Path(__file__).resolve().parents[1]
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-        return commit + ("-dirty" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
+    """The short commit of this code, ``-dirty`` with uncommitted code changes.
+
+    Dirty as :mod:`benchmarks.provenance` counts it: results files are outputs, not code.
+    """
+    return provenance.short_commit()
 
 
 def _markdown(result: dict) -> str:

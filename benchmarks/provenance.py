@@ -70,6 +70,17 @@ def _state(root: Path) -> tuple[dict[str, Any], list[str]]:
     }, files
 
 
+def short_commit() -> str:
+    """This code's commit, short, with ``-dirty`` when :func:`check_clean` would call it so.
+
+    The stamp the results pages print; ``"unknown"`` outside git.
+    """
+    record, _ = _state(_CODE_ROOT)
+    if record["commit"] == "unknown":
+        return "unknown"
+    return record["commit"][:7] + ("-dirty" if record["dirty"] else "")
+
+
 def check_clean(out_dir: str | Path, allow_dirty: bool = False) -> dict[str, Any]:
     """Check a results folder may be written; return the provenance record to store.
 

@@ -136,27 +136,18 @@ DECISION_STEPS = 40
 
 def decisions() -> dict[str, Any]:
     """``{"WORLD/PLANNER/ROBOTS": {"steps", "actions_sha256"}}`` of short seeded episodes."""
-    from agents.protocol import TaskInfo
     from benchmarks import run as bench
-    from benchmarks.episode import EpisodeSpec, make_env, make_planner
+    from benchmarks.episode import EpisodeSpec, _reset_planner, make_env, make_planner
 
     out: dict[str, Any] = {}
     for name in sorted(bench.registered_planners()):
         for world in ("office", "maze"):
             for robots in (1, 3):
-                spec = EpisodeSpec(
-                    world,
-                    name,
-                    robots,
-                    DECISION_SEEDS[world],
-                    dict(bench.world_spec(world).small_env_kwargs),
-                    True,
-                )
+                spec = EpisodeSpec(world, name, robots, DECISION_SEEDS[world], small=True)
                 planner = make_planner(spec)
                 env = make_env(spec, camera=bool(planner.needs_camera))
                 observations, _ = env.reset(seed=spec.seed)
-                world_arg = env.world if planner.uses_true_world else None
-                planner.reset(TaskInfo.from_env(env), world=world_arg, seed=spec.seed)
+                _reset_planner(planner, env, spec.seed)
                 h = hashlib.sha256()
                 steps = 0
                 while env.agents and steps < DECISION_STEPS:

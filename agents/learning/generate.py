@@ -373,7 +373,7 @@ def generate(
             len(torn),
             torn[:10],
         )
-        todo = [s for s in seeds if s in set(todo) | set(torn)]
+        todo = [s for s in seeds if str(s) not in maps or s in torn]
     manifest["seeds"] = sorted(set(manifest.get("seeds", [])) | set(seeds))
     jobs = [(settings, s) for s in todo]
     started = time.perf_counter()

@@ -226,19 +226,12 @@ class NavigationEnv(ParallelEnv):
             RuntimeError: before :meth:`reset`.
         """
         state, world = self.sim_state, self.world
-        rows, cols = state.known.shape
-        out = np.zeros((len(STATE_CHANNELS), rows, cols), np.int8)
+        out = np.zeros((len(STATE_CHANNELS), *state.known.shape), np.int8)
         out[0] = state.known
         out[1] = world.occupancy
-        cells = np.floor(np.asarray(state.positions) + 0.5).astype(np.int64)
-        cells[:, 0] = cells[:, 0].clip(0, rows - 1)
-        cells[:, 1] = cells[:, 1].clip(0, cols - 1)
+        cells = state.cells  # robots stand on free cells, so these are on the grid
         np.add.at(out[2], (cells[:, 0], cells[:, 1]), 1)
-        goal = (
-            int(np.clip(np.floor(world.goal.y / world.resolution_m + 0.5), 0, rows - 1)),
-            int(np.clip(np.floor(world.goal.x / world.resolution_m + 0.5), 0, cols - 1)),
-        )
-        out[3][goal] = 1
+        out[3][world.goal_cell] = 1
         return out
 
     @property
