@@ -219,6 +219,31 @@ class Navigator:
                 return int(allowed[best])
         return self.task.stay_action
 
+    def move_changes(
+        self, plan_map: np.ndarray, position: np.ndarray, mask: np.ndarray, target: Target
+    ) -> np.ndarray:
+        """Each move's change of the cost-to-go to ``target`` on both fields [cells].
+
+        The quantities :meth:`action` compares: row 0 the inflated field, row 1 the raw
+        one; column ``a`` is the score of move ``a``'s end point less the robot's own
+        score. ``inf`` where the mask forbids the move, its end is unreachable, or the
+        robot's own score on that field is ``inf``.
+
+        Returns:
+            ``float64[2, num_headings]``.
+        """
+        out = np.full((2, self.task.num_headings), np.inf)
+        allowed = np.flatnonzero(np.asarray(mask[: self.task.num_headings]) > 0)
+        if allowed.size == 0:
+            return out
+        here = np.asarray(position, dtype=np.float64)[None, :]
+        ends = here + self._steps[allowed]
+        for k, field in enumerate(self.fields(plan_map, target)):
+            current = self.point_costs(field, here)[0]
+            if np.isfinite(current):
+                out[k, allowed] = self.point_costs(field, ends) - current
+        return out
+
     def drive(
         self, view: TeamView, targets: Sequence[Target], plan_map: np.ndarray | None = None
     ) -> dict[str, int]:

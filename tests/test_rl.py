@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import pickle
 
@@ -115,7 +116,7 @@ def test_view_of_a_hand_built_observation():
 def test_goal_progress_by_hand():
     """Each move's change of the optimistic goal distance, on an open 9 x 9 room with one
     wall cell, against distances worked out by hand."""
-    cfg = ObservationConfig(crop_cells=8, pool=2, panorama=False, teammates=0)
+    cfg = ObservationConfig(crop_cells=8, pool=2, panorama=False, teammates=0, progress="cells")
     view = RobotView(cfg, resolution_m=1.0, num_actions=5, camera_shape=None, step_cells=2.0)
     known = np.full((9, 9), -1, np.int8)  # all unknown: optimistic paths pass
     known[4, 6] = 1  # a wall cell two cells right of the robot
@@ -140,7 +141,7 @@ def test_goal_progress_of_a_team_equals_the_whole_field():
     """One early-stopping search for the whole team reads the same distances as a
     textbook Dijkstra over the whole map, along a random 3-robot office episode."""
     env = small_env("office", num_robots=3)
-    view = RobotView.from_env(env, NO_PANO)
+    view = RobotView.from_env(env, dataclasses.replace(NO_PANO, progress="cells"))
     raw, _ = env.reset(seed=1004)
     rng = np.random.default_rng(1)
     for _ in range(6):
@@ -166,7 +167,7 @@ def test_teammates_at_the_same_cell_are_still_teammates():
     out = view.process(obs)
     for agent in env.possible_agents:
         assert out[agent]["vector"][7 + 2] == 1.0 and out[agent]["vector"][10 + 2] == 1.0
-    assert out["robot_0"]["vector"].shape == (7 + 6 + 17 + 17,)
+    assert out["robot_0"]["vector"].shape == (7 + 6 + 17 + 3 * 17,)
 
 
 def test_panorama_is_block_averaged():

@@ -108,10 +108,12 @@ def plot_curves(progress_csv: Path, path: Path, title: str) -> Path:
         ("rollout/success_rate", "success rate (last 100 team episodes)"),
         ("rollout/ep_cost_m", "cost per episode [m] (failures at the limit)"),
     ]
-    fig, axes = plt.subplots(1, len(panels), figsize=(14, 3.6))
+    if column("eval/success_rate")[0]:
+        panels.append(("eval/success_rate", "greedy success, selection maps"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.5 * len(panels) + 3.5, 3.6))
     for ax, (name, label) in zip(axes, panels, strict=True):
         xs, ys = column(name)
-        ax.plot(xs, ys, color="tab:blue")
+        ax.plot(xs, ys, color="tab:blue", marker="o" if name.startswith("eval/") else None)
         ax.set_xlabel("environment steps (robot slots)")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)

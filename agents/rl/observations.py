@@ -14,18 +14,31 @@ says how it is made and :class:`RobotView` makes it:
 - ``vector``: ``float32[D]``: the goal relative to the robot (metres over
   ``goal_scale_m``, clipped to +-4), its unit direction and ``log1p`` distance, the
   robot's heading (cos, sin), the ``teammates`` closest teammates relative to the
-  robot (dx, dy, present), the legal-move mask and (``goal_progress=True``) the change
-  of the optimistic distance to the goal that each move would make, in step lengths
-  (clipped to +-1.5; 1.5 for moves into walls).
+  robot (dx, dy, present), the legal-move mask and (``goal_progress=True``) what each
+  move would do to the optimistic distance to the goal, by the ``progress`` rule:
 
-The optimistic distance is the one the optimistic planner and the env's reward
-shaping use: the path length to the goal through every cell of the team map not known
-to be occupied. It is computed from observations only (the team map and the goal), once
-per step for the whole team. Without it, a reactive policy has to rediscover shortest
-paths from the map crop, which PPO did not manage within this machine's budget (the
-first maze policy stayed below a random walk's success rate); with it, the policy can
-learn when to follow the optimistic route and when the map, panorama and teammates say
-otherwise, which is the comparison the learned planners invite.
+  - ``"navigator"`` (the default): the navigation layer's own scores
+    (:meth:`agents.navigation.Navigator.move_changes` toward the goal through unknown
+    space): each move's change of the cost-to-go on the inflated field, then on the raw
+    field, in step lengths (clipped to +-1.5; 1.5 for forbidden or unreachable moves,
+    0 for "stay"), then a one-hot of the move the navigation layer would take
+    (:meth:`~agents.navigation.Navigator.action`): ``3 * num_actions`` values.
+  - ``"cells"`` (policies trained before it): the change of the 8-connected optimistic
+    distance between the cells the robot and each move's end point lie in:
+    ``num_actions`` values.
+
+The optimistic distance is the path length to the goal through every cell of the team
+map not known to be occupied, computed from observations only (the team map and the
+goal), once per step for the whole team. Without it, a reactive policy has to
+rediscover shortest paths from the map crop, which PPO did not manage within this
+machine's budget (the first maze policy stayed below a random walk's success rate).
+The ``"cells"`` rule has local minima: the cell a 1.8-cell move lands in can be closer
+on the grid while every legal move from the robot's real position leads away (a door
+the moves cannot thread), so greedy descent of it reached the goal on only 35% of maze
+and 30% of office validation maps 1500-1519, where descending the ``"navigator"``
+scores (the optimistic planner's own rule) reached it on all of them. With it, the
+policy can learn when to follow the optimistic route and when the map, panorama and
+teammates say otherwise, which is the comparison the learned planners invite.
 
 "The robot frame" is the robot's position with the world's axes: actions are world
 headings (``2 pi a / num_headings``), panorama columns are world bearings, so rotating
@@ -54,6 +67,8 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 
+from agents.navigation import Navigator, Target
+from agents.protocol import TaskInfo
 from mrlsp_env import grid, sensing
 from mrlsp_env.checks import check_int, check_number
 from mrlsp_env.maps.common import check_positive_int
@@ -63,6 +78,8 @@ __all__ = ["MAP_CHANNELS", "ObservationConfig", "RobotView", "robot_index"]
 #: Channels of the ``map`` entry, in order.
 MAP_CHANNELS: tuple[str, ...] = ("free", "occupied", "unknown", "teammates", "goal")
 _FREE, _OCCUPIED, _UNKNOWN = 0, 1, -1
+#: The rules for the ``goal_progress`` entries (see the module doc).
+PROGRESS_RULES = ("navigator", "cells")
 
 
 def robot_index(agent: str) -> int:
@@ -88,6 +105,9 @@ class ObservationConfig:
         goal_scale_m: Scale of the relative positions in the vector [m].
         goal_progress: Add each move's change of the optimistic distance to the goal
             to the vector.
+        progress: How that change is measured: ``"navigator"`` (the navigation
+            layer's scores and its move) or ``"cells"`` (grid cells; policies trained
+            before ``"navigator"`` existed, whose stored configs lack this key).
     """
 
     crop_cells: int = 96
@@ -97,6 +117,7 @@ class ObservationConfig:
     teammates: int = 2
     goal_scale_m: float = 50.0
     goal_progress: bool = True
+    progress: str = "navigator"
 
     def __post_init__(self) -> None:
         """Check every field; raise ``TypeError``/``ValueError`` naming it."""
@@ -111,6 +132,10 @@ class ObservationConfig:
                 raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         check_positive_int("panorama_pool", self.panorama_pool)
         check_int("teammates", self.teammates, 0)
+        if self.progress not in PROGRESS_RULES:
+            raise ValueError(
+                f"progress must be one of {list(PROGRESS_RULES)}, got {self.progress!r}"
+            )
         check_number("goal_scale_m", self.goal_scale_m, above=0, unit="m")
 
     @property
@@ -124,11 +149,16 @@ class ObservationConfig:
 
     @classmethod
     def from_json(cls, text: str) -> ObservationConfig:
-        """Read a config written by :meth:`to_json`; unknown keys raise ``ValueError``."""
+        """Read a config written by :meth:`to_json`; unknown keys raise ``ValueError``.
+
+        A config without ``progress`` was written before that key existed, when the
+        rule was ``"cells"``.
+        """
         data = json.loads(text)
         known = {f.name for f in dataclasses.fields(cls)}
         if not isinstance(data, dict) or set(data) - known:
             raise ValueError(f"not an ObservationConfig: {text!r}; allowed keys {sorted(known)}")
+        data.setdefault("progress", "cells")
         return cls(**data)
 
 
@@ -176,7 +206,21 @@ class RobotView:
             )
         else:
             self.panorama_shape = None
-        progress = self.num_actions if config.goal_progress else 0
+        progress = 0
+        if config.goal_progress:
+            progress = self.num_actions * (3 if config.progress == "navigator" else 1)
+        # The navigation layer reads only the motion model of its task.
+        self._navigator = Navigator(
+            TaskInfo(
+                agents=("robot_0",),
+                num_headings=self.num_actions - 1,
+                step_cells=self.step_cells,
+                resolution_m=self.resolution_m,
+                map_shape=(1, 1),
+                num_robots=1,
+                goal_radius_cells=0.0,
+            )
+        )
         self.vector_size = 7 + 3 * config.teammates + self.num_actions + progress
         self.observation_space = self._space()
 
@@ -215,7 +259,9 @@ class RobotView:
         robots_xy = np.asarray(first["robots"], dtype=np.float64)
         goal_xy = np.asarray(first["goal"], dtype=np.float64)
         poses = [np.asarray(obs["pose"], dtype=np.float64)[:2] for obs in observations.values()]
-        field = self.goal_distances(known, goal_xy, poses) if self.config.goal_progress else None
+        field = None
+        if self.config.goal_progress and self.config.progress == "cells":
+            field = self.goal_distances(known, goal_xy, poses)
         return {
             agent: self.process_one(obs, robot_index(agent), known, robots_xy, goal_xy, field)
             for agent, obs in observations.items()
@@ -268,7 +314,10 @@ class RobotView:
         me = pose[:2]
         mates_xy = np.delete(robots_xy, index, axis=0)
         vector = self._vector(pose, mates_xy, goal_xy, obs["action_mask"])
-        if self.config.goal_progress:
+        if self.config.goal_progress and self.config.progress == "navigator":
+            mask = np.asarray(obs["action_mask"])
+            vector = np.concatenate([vector, self._navigator_progress(known, me, goal_xy, mask)])
+        elif self.config.goal_progress:
             if field is None:
                 field = self.goal_distances(known, goal_xy, [me])
             vector = np.concatenate([vector, self._progress(field, me)])
@@ -356,6 +405,30 @@ class RobotView:
             else:
                 out[a] = 1.5
         return out.astype(np.float32)
+
+    def _navigator_progress(
+        self, known: np.ndarray, me: np.ndarray, goal_xy: np.ndarray, mask: np.ndarray
+    ) -> np.ndarray:
+        """The navigation layer's move scores toward the goal and its move (module doc).
+
+        Positions and the goal cell as :func:`agents.navigation.team_view` reads them, so
+        the one-hot is the move the optimistic planner's navigation takes to the goal.
+        """
+        rows, cols = known.shape
+        position = np.array([me[1], me[0]]) / self.resolution_m
+        goal = np.floor(np.array([goal_xy[1], goal_xy[0]]) / self.resolution_m + 0.5)
+        target = Target.goal(
+            (int(np.clip(goal[0], 0, rows - 1)), int(np.clip(goal[1], 0, cols - 1))),
+            through_unknown=True,
+        )
+        changes = self._navigator.move_changes(known, position, mask, target)
+        scores = np.zeros((2, self.num_actions))
+        scores[:, :-1] = np.where(
+            np.isfinite(changes), np.clip(changes / self.step_cells, -1.5, 1.5), 1.5
+        )
+        hint = np.zeros(self.num_actions)
+        hint[self._navigator.action(known, position, mask, target)] = 1.0
+        return np.concatenate([scores.ravel(), hint]).astype(np.float32)
 
     @staticmethod
     def _inside(cell: tuple[int, int], rows: int, cols: int) -> bool:

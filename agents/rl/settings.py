@@ -43,6 +43,11 @@ class TrainArgs:
     """Step limit of training episodes."""
     eval_max_cycles: int = 1000
     """Step limit of evaluation episodes."""
+    select_seeds: str = ""
+    """Validation world seeds on which every checkpoint is played greedily (each team
+    size) to choose the policy kept as best.pt and exported ('' : keep the last)."""
+    select_max_cycles: int = 600
+    """Step limit of the checkpoint-selection episodes."""
     shaping_coef: float = 1.0
     """Weight of the potential-based shaping reward (0: the env's reward only)."""
     panorama: bool = True
@@ -51,6 +56,9 @@ class TrainArgs:
     """Train on the small test-size worlds (for tests and examples)."""
     crop_cells: int = 96
     """Side of the egocentric map crop [cells]."""
+    progress_rule: str = "navigator"
+    """How the goal-progress inputs are measured: navigator (the navigation layer's move
+    scores and move) or cells (the grid distance rule of the first policies)."""
     learning_rate: float = 3e-4
     """Adam learning rate."""
     n_steps: int = 256
@@ -94,6 +102,10 @@ class TrainArgs:
             raise ValueError(f"world must be one of {list(WORLDS)}, got {self.world!r}")
         if self.algo not in ("maskable_ppo", "ppo"):
             raise ValueError(f"algo must be 'maskable_ppo' or 'ppo', got {self.algo!r}")
+        if self.progress_rule not in ("navigator", "cells"):
+            raise ValueError(
+                f"progress_rule must be 'navigator' or 'cells', got {self.progress_rule!r}"
+            )
         if not self.robots or any(not 1 <= int(n) <= 8 for n in self.robots):
             raise ValueError(f"robots must be team sizes from 1 to 8, got {list(self.robots)}")
         for name in (
@@ -106,12 +118,13 @@ class TrainArgs:
             "n_epochs",
             "torch_threads",
             "checkpoint_every",
+            "select_max_cycles",
         ):
             check_int(name, getattr(self, name), 1)
         check_int("workers", self.workers, 0)
-        for name in ("seeds", "eval_seeds"):
+        for name in ("seeds", "eval_seeds", "select_seeds"):
             text = getattr(self, name)
-            if name == "eval_seeds" and not text:
+            if name != "seeds" and not text:
                 continue
             refuse_test_seeds(parse_seeds(text), name, "train and validate on other seeds")
 
@@ -119,6 +132,11 @@ class TrainArgs:
     def train_seeds(self) -> tuple[int, ...]:
         """The training world seeds."""
         return tuple(parse_seeds(self.seeds))
+
+    @property
+    def selection_seeds(self) -> tuple[int, ...]:
+        """The checkpoint-selection world seeds (empty: keep the last checkpoint)."""
+        return tuple(parse_seeds(self.select_seeds)) if self.select_seeds else ()
 
     @property
     def validation_seeds(self) -> tuple[int, ...]:

@@ -56,7 +56,9 @@ __all__ = ["TrainArgs", "build_env", "evaluate", "main", "train"]
 def _view_config(args: TrainArgs) -> Any:
     from agents.rl.observations import ObservationConfig
 
-    return ObservationConfig(crop_cells=args.crop_cells, panorama=args.panorama)
+    return ObservationConfig(
+        crop_cells=args.crop_cells, panorama=args.panorama, progress=args.progress_rule
+    )
 
 
 def make_vec_env(args: TrainArgs) -> Any:
@@ -210,7 +212,13 @@ def train(args: TrainArgs) -> dict[str, Any]:
             {**metadata(model.num_timesteps), **(extra or {})},
         )
 
-    callback = _monitor_callback(args, vec, save)
+    selection = _Selection(args, out, view_config, model)
+
+    def checkpoint() -> None:
+        save()
+        selection.play()
+
+    callback = _monitor_callback(args, vec, checkpoint)
     try:
         model.learn(
             total_timesteps=args.total_timesteps,
@@ -221,6 +229,8 @@ def train(args: TrainArgs) -> dict[str, Any]:
         venv.close()
     train_minutes = (time.perf_counter() - started) / 60
     save()
+    selection.play()  # the last policy is a candidate too
+    selection.restore_best()
     plot_curves(
         out / "progress.csv",
         out / "curves.png",
@@ -231,6 +241,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
         "timesteps": int(model.num_timesteps),
         "train_wall_minutes": train_minutes,
         "stopped_early": bool(callback.stopped_early),
+        "selected_timesteps": selection.best_timesteps,
     }
     if args.validation_seeds:
         eval_started = time.perf_counter()
@@ -258,6 +269,101 @@ def train(args: TrainArgs) -> dict[str, Any]:
         Path(args.export).with_suffix(".tmp").replace(args.export)
         shutil.copyfile(out / "curves.png", Path(args.export).with_suffix(".curves.png"))
     return summary
+
+
+class _Selection:
+    """Checkpoint choice on validation maps (``--select-seeds``).
+
+    Greedy episodes of every team size at each checkpoint; the best by success rate, then
+    by mean cost counting failures, is kept in ``best.pt`` and becomes the run's final
+    policy. The history is in ``selection.json`` (a resumed run keeps it) and in the log
+    as ``eval/*``.
+    """
+
+    def __init__(self, args: TrainArgs, out: Path, view_config: Any, model: Any) -> None:
+        self.args, self.out, self.view_config, self.model = args, out, view_config, model
+        self.path = out / "selection.json"
+        self.history: list[dict[str, Any]] = []
+        if args.resume and self.path.exists():
+            self.history = json.loads(self.path.read_text(encoding="utf-8"))["history"]
+        self.best_state: dict[str, Any] | None = None
+
+    @property
+    def best(self) -> dict[str, Any] | None:
+        chosen = [h for h in self.history if h.get("best")]
+        return chosen[-1] if chosen else None
+
+    @property
+    def best_timesteps(self) -> int | None:
+        return None if self.best is None else int(self.best["timesteps"])
+
+    def play(self) -> None:
+        """Play the current policy on the selection maps; keep it if it is the best."""
+        args = self.args
+        if not args.selection_seeds:
+            return
+        steps = int(self.model.num_timesteps)
+        if self.history and self.history[-1]["timesteps"] == steps:
+            return  # already played (the last checkpoint fell on the end)
+        records = evaluate(
+            self.model.policy,
+            self.view_config,
+            args.world,
+            args.selection_seeds,
+            args.robots,
+            args.select_max_cycles,
+            args.small,
+        )
+        entry: dict[str, Any] = {
+            "timesteps": steps,
+            "success_rate": float(np.mean([r["success"] for r in records])),
+            "mean_elapsed_m": float(np.mean([r["elapsed_m"] for r in records])),
+            "by_robots": summarize(records),
+        }
+        best = self.best
+        if best is None or (entry["success_rate"], -entry["mean_elapsed_m"]) > (
+            best["success_rate"],
+            -best["mean_elapsed_m"],
+        ):
+            import copy
+
+            entry["best"] = True
+            self.best_state = copy.deepcopy(self.model.policy.state_dict())
+            from agents.rl.policy import PolicySettings, save_policy
+
+            save_policy(
+                self.out / "best.pt",
+                self.model.policy,
+                self.view_config,
+                PolicySettings(masked=args.algo == "maskable_ppo"),
+                int(self.model.action_space.n),
+                args.world,
+                {"timesteps": steps, "selection": entry},
+            )
+        self.history.append(entry)
+        self.model.logger.record("eval/success_rate", entry["success_rate"])
+        self.model.logger.record("eval/mean_elapsed_m", entry["mean_elapsed_m"])
+        atomic_write_json(
+            self.path,
+            {
+                "seeds": args.select_seeds,
+                "max_cycles": args.select_max_cycles,
+                "history": self.history,
+            },
+        )
+
+    def restore_best(self) -> None:
+        """Load the chosen weights into the model's policy (from ``best.pt`` after a resume)."""
+        if self.best is None:
+            return
+        state = self.best_state
+        if state is None:
+            from agents.rl.policy import load_policy
+
+            state = load_policy(self.out / "best.pt").policy.state_dict()
+        # The file stores the shared features extractor once; strict=False lets its
+        # aliases (the same modules) take the values through it.
+        self.model.policy.load_state_dict(state, strict=False)
 
 
 # ---- command line ----------------------------------------------------------------------
