@@ -23,7 +23,7 @@ its own.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,12 +99,33 @@ class FrontierPlanner:
 
     def act(self, observations: dict[str, dict]) -> dict[str, int]:
         """Plan targets for the team and drive every robot one step toward its own."""
+        steps = self.decide(observations)
         try:
-            return self._act(observations)
+            problem = next(steps)
+            while True:
+                problem = steps.send(self._assign(problem))
+        except StopIteration as done:
+            return done.value
+        finally:
+            steps.close()  # counts the step at once when the rule raised
+
+    def decide(
+        self, observations: dict[str, dict]
+    ) -> Generator[AssignmentProblem, np.ndarray, dict[str, int]]:
+        """One step as a generator: yields each assignment problem, takes its columns.
+
+        :meth:`act` answers with the rule; a learner that chooses the columns itself
+        (:mod:`agents.rl.subgoal`) drives it with ``send``. A step where the goal is seen
+        yields nothing. The generator's return value is ``{agent: action}``.
+        """
+        try:
+            return (yield from self._decide(observations))
         finally:
             self.steps += 1
 
-    def _act(self, observations: dict[str, dict]) -> dict[str, int]:
+    def _decide(
+        self, observations: dict[str, dict]
+    ) -> Generator[AssignmentProblem, np.ndarray, dict[str, int]]:
         view = team_view(observations, self.task)
         if goal_seen(self.navigator, view):
             targets = [Target.goal(view.goal_cell, through_unknown=False)] * len(view.agents)
@@ -136,7 +157,7 @@ class FrontierPlanner:
                 previous_frontiers=previous,
                 step=self.steps,
             )
-            columns = self._assign(problem)
+            columns = yield problem
             targets = [
                 Target.goal(view.goal_cell, through_unknown=True)
                 if s < 0

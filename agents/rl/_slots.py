@@ -12,7 +12,7 @@ from typing import Any
 import cloudpickle
 import numpy as np
 
-from agents.rl.observations import ObservationConfig, RobotView
+from agents.rl.observations import RobotView
 
 __all__ = ["CloudpickleWrapper", "TeamCopy", "serve", "worker"]
 
@@ -39,13 +39,17 @@ class TeamCopy:
     Args:
         env: An ``office_v0`` / ``maze_v0`` ``ParallelEnv`` (or any with the same
             observation keys).
-        view_config: How each robot's observation is built.
+        view_config: How each robot's observation is built: an
+            :class:`ObservationConfig`, or a config with ``view_for(env)`` that gives
+            the view of an env whose observations are already the policy's
+            (:class:`agents.rl.subgoal.SubgoalConfig`).
     """
 
-    def __init__(self, env: Any, view_config: ObservationConfig) -> None:
+    def __init__(self, env: Any, view_config: Any) -> None:
         """Wrap ``env``; nothing is reset yet."""
         self.env = env
-        self.view = RobotView.from_env(env, view_config)
+        view_for = getattr(view_config, "view_for", None)
+        self.view = view_for(env) if view_for else RobotView.from_env(env, view_config)
         self.agents = list(env.possible_agents)
         self.pending_seed: int | None = None
         self.pending_options: dict[str, Any] = {}

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["build_env", "evaluate", "summarize"]
+__all__ = ["build_env", "build_subgoal_env", "evaluate", "evaluate_subgoal", "summarize"]
 
 
 def build_env(world: str, num_robots: int, small: bool, **kwargs: Any) -> Any:
@@ -61,6 +61,60 @@ def evaluate(
                 )
             last = infos[agents[0]]
             cost = last["cost_m"] if last["success"] else None  # inf until known
+            records.append(
+                {
+                    "robots": int(n),
+                    "seed": int(seed),
+                    "success": bool(last["success"]),
+                    "cost_m": cost,
+                    "elapsed_m": float(cost) if cost is not None else last["steps"] * step_m,
+                    "steps": int(last["steps"]),
+                }
+            )
+        env.close()
+    return records
+
+
+def build_subgoal_env(world: str, num_robots: int, small: bool, config: Any, **kwargs: Any) -> Any:
+    """One :class:`~agents.rl.subgoal.SubgoalParallelEnv` of the training setup."""
+    from agents.rl.subgoal import SubgoalParallelEnv
+
+    return SubgoalParallelEnv(
+        build_env(world, num_robots, small, **kwargs), config, skip_choiceless=True
+    )
+
+
+def evaluate_subgoal(
+    policy: Any,
+    config: Any,
+    world: str,
+    seeds: Sequence[int],
+    robots: Sequence[int],
+    max_cycles: int,
+    small: bool = False,
+) -> list[dict[str, Any]]:
+    """:func:`evaluate` for a subgoal policy: greedy choices through the subgoal env."""
+    from agents.rl.policy import masked_greedy
+
+    records = []
+    for n in robots:
+        env = build_subgoal_env(
+            world, int(n), small, config, camera=config.panorama, max_cycles=max_cycles
+        )
+        env.skip_choiceless = False  # one episode of each seed's own world
+        step_m = env.cfg.step_cells * float(env.world_config.resolution_m)
+        for seed in seeds:
+            obs, infos = env.reset(seed=int(seed))
+            agents = list(env.possible_agents)
+            while env.agents:
+                rows = np.stack([obs[a]["frontiers"] for a in env.agents])
+                masks = np.stack([obs[a]["action_mask"].astype(bool) for a in env.agents])
+                actions = masked_greedy(policy, {"frontiers": rows}, masks)
+                obs, _, _, _, infos = env.step(
+                    {a: int(x) for a, x in zip(env.agents, actions, strict=True)}
+                )
+            last = infos[agents[0]]
+            cost = last["cost_m"] if last["success"] else None
             records.append(
                 {
                     "robots": int(n),

@@ -25,6 +25,11 @@ class TrainArgs:
 
     world: str = "maze"
     """World kind: office or maze."""
+    level: str = "move"
+    """What the policy chooses: move (a motion primitive per robot: the rl planner) or
+    subgoal (a frontier per robot, driven by the navigation layer: rl_subgoal)."""
+    top_k: int = 8
+    """Candidate frontiers a subgoal policy chooses among (level subgoal)."""
     algo: str = "maskable_ppo"
     """maskable_ppo (sb3-contrib, illegal moves masked) or ppo (plain SB3 PPO)."""
     total_timesteps: int = 200_000
@@ -102,6 +107,8 @@ class TrainArgs:
             raise ValueError(f"world must be one of {list(WORLDS)}, got {self.world!r}")
         if self.algo not in ("maskable_ppo", "ppo"):
             raise ValueError(f"algo must be 'maskable_ppo' or 'ppo', got {self.algo!r}")
+        if self.level not in ("move", "subgoal"):
+            raise ValueError(f"level must be 'move' or 'subgoal', got {self.level!r}")
         if self.progress_rule not in ("navigator", "cells"):
             raise ValueError(
                 f"progress_rule must be 'navigator' or 'cells', got {self.progress_rule!r}"
@@ -119,6 +126,7 @@ class TrainArgs:
             "torch_threads",
             "checkpoint_every",
             "select_max_cycles",
+            "top_k",
         ):
             check_int(name, getattr(self, name), 1)
         check_int("workers", self.workers, 0)

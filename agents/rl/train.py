@@ -45,7 +45,13 @@ from typing import Any
 
 import numpy as np
 
-from agents.rl.evaluation import build_env, evaluate, summarize
+from agents.rl.evaluation import (
+    build_env,
+    build_subgoal_env,
+    evaluate,
+    evaluate_subgoal,
+    summarize,
+)
 from agents.rl.monitor import _monitor_callback, plot_curves
 from agents.rl.settings import TrainArgs
 from mrlsp_env.io import atomic_write_json
@@ -56,6 +62,10 @@ __all__ = ["TrainArgs", "build_env", "evaluate", "main", "train"]
 def _view_config(args: TrainArgs) -> Any:
     from agents.rl.observations import ObservationConfig
 
+    if args.level == "subgoal":
+        from agents.rl.subgoal import SubgoalConfig
+
+        return SubgoalConfig(top_k=args.top_k, panorama=args.panorama)
     return ObservationConfig(
         crop_cells=args.crop_cells, panorama=args.panorama, progress=args.progress_rule
     )
@@ -65,12 +75,15 @@ def make_vec_env(args: TrainArgs) -> Any:
     """The training ``MultiRobotVecEnv`` of ``args``."""
     from agents.rl.vec_env import MultiRobotVecEnv
 
+    subgoal = args.level == "subgoal"
+    extra = {"config": _view_config(args)} if subgoal else {}
     fns = [
         functools.partial(
-            build_env,
+            build_subgoal_env if subgoal else build_env,
             args.world,
             int(n),
             args.small,
+            **extra,
             camera=args.panorama,
             world_seeds=args.train_seeds,
             max_cycles=args.max_cycles,
@@ -123,7 +136,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             f"RL training needs Stable-Baselines3 ({err}), a dependency of mrlsp-env; "
             "reinstall it with pip install -e ."
         ) from err
-    from agents.rl.policy import PolicySettings, save_policy
+    from agents.rl.policy import PolicySettings
 
     torch.set_num_threads(args.torch_threads)
     out = Path(args.out)
@@ -165,10 +178,14 @@ def train(args: TrainArgs) -> dict[str, Any]:
             venv.ret_rms.mean, venv.ret_rms.var = np.float64(data["mean"]), np.float64(data["var"])
             venv.ret_rms.count = float(data["count"])
     else:
+        if args.level == "subgoal":
+            from agents.rl.subgoal import _policy_kwargs as policy_kwargs
+        else:
+            policy_kwargs = settings.policy_kwargs
         model = algo_cls(
             "MultiInputPolicy",
             venv,
-            policy_kwargs=settings.policy_kwargs(),
+            policy_kwargs=policy_kwargs(),
             seed=args.seed,
             device="cpu",
             verbose=0,
@@ -202,13 +219,12 @@ def train(args: TrainArgs) -> dict[str, Any]:
             out / "vecnormalize.json",
             {"mean": float(ret.mean), "var": float(ret.var), "count": float(ret.count)},
         )
-        save_policy(
+        _save(
+            args,
             out / "policy.pt",
             model.policy,
             view_config,
-            settings,
             num_actions,
-            args.world,
             {**metadata(model.num_timesteps), **(extra or {})},
         )
 
@@ -245,7 +261,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
     }
     if args.validation_seeds:
         eval_started = time.perf_counter()
-        records = evaluate(
+        records = _evaluator(args)(
             model.policy,
             view_config,
             args.world,
@@ -269,6 +285,32 @@ def train(args: TrainArgs) -> dict[str, Any]:
         Path(args.export).with_suffix(".tmp").replace(args.export)
         shutil.copyfile(out / "curves.png", Path(args.export).with_suffix(".curves.png"))
     return summary
+
+
+def _evaluator(args: TrainArgs) -> Any:
+    """The greedy evaluation of the run's level."""
+    return evaluate_subgoal if args.level == "subgoal" else evaluate
+
+
+def _save(
+    args: TrainArgs,
+    path: Path,
+    policy: Any,
+    view_config: Any,
+    num_actions: int,
+    metadata: dict[str, Any],
+) -> None:
+    """Write a policy file of the run's level."""
+    from agents.rl.policy import PolicySettings, save_policy
+
+    masked = args.algo == "maskable_ppo"
+    if args.level == "subgoal":
+        from agents.rl.subgoal import save_subgoal_policy
+
+        save_subgoal_policy(path, policy, view_config, args.world, metadata, masked)
+    else:
+        settings = PolicySettings(masked=masked)
+        save_policy(path, policy, view_config, settings, num_actions, args.world, metadata)
 
 
 class _Selection:
@@ -305,7 +347,7 @@ class _Selection:
         steps = int(self.model.num_timesteps)
         if self.history and self.history[-1]["timesteps"] == steps:
             return  # already played (the last checkpoint fell on the end)
-        records = evaluate(
+        records = _evaluator(args)(
             self.model.policy,
             self.view_config,
             args.world,
@@ -329,15 +371,12 @@ class _Selection:
 
             entry["best"] = True
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
-            from agents.rl.policy import PolicySettings, save_policy
-
-            save_policy(
+            _save(
+                args,
                 self.out / "best.pt",
                 self.model.policy,
                 self.view_config,
-                PolicySettings(masked=args.algo == "maskable_ppo"),
                 int(self.model.action_space.n),
-                args.world,
                 {"timesteps": steps, "selection": entry},
             )
         self.history.append(entry)
@@ -359,8 +398,10 @@ class _Selection:
         state = self.best_state
         if state is None:
             from agents.rl.policy import load_policy
+            from agents.rl.subgoal import load_subgoal_policy
 
-            state = load_policy(self.out / "best.pt").policy.state_dict()
+            load = load_subgoal_policy if self.args.level == "subgoal" else load_policy
+            state = load(self.out / "best.pt").policy.state_dict()
         # The file stores the shared features extractor once; strict=False lets its
         # aliases (the same modules) take the values through it.
         self.model.policy.load_state_dict(state, strict=False)
