@@ -48,6 +48,11 @@ class TrainArgs:
     """Step limit of training episodes."""
     eval_max_cycles: int = 1000
     """Step limit of evaluation episodes."""
+    bc_steps: int = 0
+    """Robot-steps of behaviour cloning of the navigation layer's move before PPO (level
+    move, maskable_ppo, progress_rule navigator; 0: none; agents/rl/imitation.py)."""
+    bc_epochs: int = 3
+    """Epochs of the behaviour cloning."""
     select_seeds: str = ""
     """Validation world seeds on which every checkpoint is played greedily (each team
     size) to choose the policy kept as best.pt and exported ('' : keep the last)."""
@@ -130,6 +135,16 @@ class TrainArgs:
         ):
             check_int(name, getattr(self, name), 1)
         check_int("workers", self.workers, 0)
+        check_int("bc_steps", self.bc_steps, 0)
+        check_int("bc_epochs", self.bc_epochs, 1)
+        if self.bc_steps and (
+            self.level != "move" or self.algo != "maskable_ppo" or self.progress_rule != "navigator"
+        ):
+            raise ValueError(
+                "bc_steps needs level 'move', algo 'maskable_ppo' and progress_rule "
+                f"'navigator' (its teacher is the view's navigator move); got level "
+                f"{self.level!r}, algo {self.algo!r}, progress_rule {self.progress_rule!r}"
+            )
         for name in ("seeds", "eval_seeds", "select_seeds"):
             text = getattr(self, name)
             if name != "seeds" and not text:

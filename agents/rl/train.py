@@ -192,6 +192,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             **hyper,
         )
     model.set_logger(configure(str(out), formats))
+    imitation = _imitate(args, vec, model) if args.bc_steps and not args.resume else None
     view_config = _view_config(args)
     num_actions = int(vec.action_space.n)
     started = time.perf_counter()
@@ -209,6 +210,7 @@ def train(args: TrainArgs) -> dict[str, Any]:
             "seed": args.seed,
             "wall_minutes": (time.perf_counter() - started) / 60,
             "command": "python -m agents.rl.train " + " ".join(sys.argv[1:]),
+            "imitation": imitation,
             **args.notes,
         }
 
@@ -277,7 +279,13 @@ def train(args: TrainArgs) -> dict[str, Any]:
             "wall_minutes": (time.perf_counter() - eval_started) / 60,
         }
         atomic_write_json(out / "eval.json", {"summary": summary["eval"], "episodes": records})
-    save({"wall_minutes": train_minutes, "validation": summary.get("eval")})
+    save(
+        {
+            "wall_minutes": train_minutes,
+            "validation": summary.get("eval"),
+            "selection": selection.summary(),
+        }
+    )
     atomic_write_json(out / "args.json", summary)
     if args.export is not None:
         Path(args.export).parent.mkdir(parents=True, exist_ok=True)
@@ -285,6 +293,25 @@ def train(args: TrainArgs) -> dict[str, Any]:
         Path(args.export).with_suffix(".tmp").replace(args.export)
         shutil.copyfile(out / "curves.png", Path(args.export).with_suffix(".curves.png"))
     return summary
+
+
+def _imitate(args: TrainArgs, vec: Any, model: Any) -> dict[str, Any]:
+    """The behaviour-cloning warm start (:mod:`agents.rl.imitation`); its record."""
+    from agents.rl.imitation import clone, collect
+
+    started = time.perf_counter()
+    data = collect(vec, args.bc_steps, int(vec.action_space.n), seed=args.seed)
+    collected = time.perf_counter()
+    history = clone(model.policy, data, epochs=args.bc_epochs, seed=args.seed)
+    for row in history:
+        model.logger.record("bc/loss", row["loss"])
+        model.logger.record("bc/accuracy", row["accuracy"])
+    return {
+        "samples": len(data["actions"]),
+        "epochs": history,
+        "collect_minutes": (collected - started) / 60,
+        "train_minutes": (time.perf_counter() - collected) / 60,
+    }
 
 
 def _evaluator(args: TrainArgs) -> Any:
@@ -390,6 +417,23 @@ class _Selection:
                 "history": self.history,
             },
         )
+
+    def summary(self) -> dict[str, Any] | None:
+        """The choice, for the policy's metadata (``None`` without ``--select-seeds``)."""
+        best = self.best
+        if best is None:
+            return None
+        return {
+            "seeds": self.args.select_seeds,
+            "max_cycles": self.args.select_max_cycles,
+            "chosen_timesteps": int(best["timesteps"]),
+            "chosen_success_rate": best["success_rate"],
+            "chosen_mean_elapsed_m": best["mean_elapsed_m"],
+            "history": [
+                {k: h[k] for k in ("timesteps", "success_rate", "mean_elapsed_m")}
+                for h in self.history
+            ],
+        }
 
     def restore_best(self) -> None:
         """Load the chosen weights into the model's policy (from ``best.pt`` after a resume)."""
