@@ -103,11 +103,9 @@ def clone(
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             logits = distribution.distribution.logits.detach()
             hits += int((logits.argmax(dim=1) == actions).sum())
-        history.append(
-            {"epoch": epoch + 1, "loss": float(np.mean(losses)), "accuracy": hits / n}
-        )
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), "accuracy": hits / n})
     policy.set_training_mode(False)
     return history
