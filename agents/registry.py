@@ -19,6 +19,7 @@ from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent
 from agents.rl.agent import RLAgent
+from agents.rl.subgoal import SubgoalAgent
 
 __all__ = ["PLANNERS", "make_agent", "register_planner"]
 
@@ -34,6 +35,7 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "mrlsp": MRLSPAgent,
     "mrlsp_100k": functools.partial(MRLSPAgent, samples=100_000),
     "rl": RLAgent,
+    "rl_subgoal": SubgoalAgent,
 }
 
 

@@ -252,7 +252,8 @@ def train(args: TrainArgs) -> dict[str, Any]:
     plot_curves(
         out / "progress.csv",
         out / "curves.png",
-        f"{args.algo} on {args.world} ({model.num_timesteps:,} steps, {train_minutes:.0f} min)",
+        f"{args.algo}, level {args.level}, on {args.world} "
+        f"({model.num_timesteps:,} steps, {train_minutes:.0f} min)",
     )
     summary: dict[str, Any] = {
         "args": args.to_json(),
