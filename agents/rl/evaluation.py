@@ -59,18 +59,7 @@ def evaluate(
                 obs, _, _, _, infos = env.step(
                     {a: int(x) for a, x in zip(agents, actions, strict=True)}
                 )
-            last = infos[agents[0]]
-            cost = last["cost_m"] if last["success"] else None  # inf until known
-            records.append(
-                {
-                    "robots": int(n),
-                    "seed": int(seed),
-                    "success": bool(last["success"]),
-                    "cost_m": cost,
-                    "elapsed_m": float(cost) if cost is not None else last["steps"] * step_m,
-                    "steps": int(last["steps"]),
-                }
-            )
+            records.append(_record(int(n), int(seed), infos[agents[0]], step_m))
         env.close()
     return records
 
@@ -113,20 +102,22 @@ def evaluate_subgoal(
                 obs, _, _, _, infos = env.step(
                     {a: int(x) for a, x in zip(env.agents, actions, strict=True)}
                 )
-            last = infos[agents[0]]
-            cost = last["cost_m"] if last["success"] else None
-            records.append(
-                {
-                    "robots": int(n),
-                    "seed": int(seed),
-                    "success": bool(last["success"]),
-                    "cost_m": cost,
-                    "elapsed_m": float(cost) if cost is not None else last["steps"] * step_m,
-                    "steps": int(last["steps"]),
-                }
-            )
+            records.append(_record(int(n), int(seed), infos[agents[0]], step_m))
         env.close()
     return records
+
+
+def _record(robots: int, seed: int, last: dict[str, Any], step_m: float) -> dict[str, Any]:
+    """One episode's record from its last info (a failure counts its elapsed distance)."""
+    cost = last["cost_m"] if last["success"] else None  # inf until known
+    return {
+        "robots": robots,
+        "seed": seed,
+        "success": bool(last["success"]),
+        "cost_m": cost,
+        "elapsed_m": float(cost) if cost is not None else last["steps"] * step_m,
+        "steps": int(last["steps"]),
+    }
 
 
 def summarize(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
