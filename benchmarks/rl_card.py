@@ -117,13 +117,22 @@ def _world_section(world: str, path: Path, leaderboard: Path, planner: str = "rl
             )
         lines.append("")
     lines += [
-        "Test maps 2000-2099 (the committed leaderboard, 2500-step / 4000-cell limits), "
-        "with the optimistic planner for reference:",
+        f"Test maps 2000-2099 (`{_shown(leaderboard)}`, 2500-step / 4000-cell limits), "
+        "with the reference planners that folder holds (optimistic; MR-LSP beside "
+        "`rl_subgoal`):",
         "",
         *_leaderboard_rows(world, leaderboard, planner),
         "",
     ]
     return lines
+
+
+def _shown(folder: Path) -> str:
+    """The results folder as the card names it (relative to the repository when inside)."""
+    parts = Path(folder).resolve().parts
+    if "benchmarks" in parts:
+        return "/".join(parts[parts.index("benchmarks") :])
+    return str(folder)
 
 
 def _world_version(path: Path) -> Any:
