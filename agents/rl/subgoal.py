@@ -205,7 +205,7 @@ class SubgoalRule:
                     float(self.current.get(i) == fid),
                     mates_on / max(1, n - 1),
                     closer,
-                    view_index(view.agents[i]) / 3.0,
+                    robot_index(view.agents[i]) / 3.0,
                     n / 3.0,
                     *colour,
                 ]
@@ -246,11 +246,6 @@ class SubgoalRule:
         centre = int(round(theta / (2 * math.pi) * width - 0.5))
         cols = np.arange(centre - half, centre + half + 1) % width
         return panorama[:, cols].reshape(-1, 3).mean(axis=0) / 255.0
-
-
-def view_index(agent: str) -> int:
-    """The robot index of ``agent`` (``"robot_i"``)."""
-    return robot_index(agent)
 
 
 class SubgoalParallelEnv:
