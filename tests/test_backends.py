@@ -6,6 +6,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -18,7 +20,7 @@ def slow(i):
     return i
 
 if __name__ == "__main__":
-    for _ in range(50):
+    for _ in range(int(sys.argv[1])):
         results = backends.map_unordered(slow, list(range(12)), workers=2)
         assert next(results) == 0
         results.close()  # the other 11 jobs are in flight or queued
@@ -26,13 +28,16 @@ if __name__ == "__main__":
 """
 
 
-def test_local_pool_closed_early_stops_its_workers_quietly(tmp_path):
-    # Python 3.11's pool thread raised InvalidStateError (printed as a Traceback) in about
-    # one run in five when queued futures had been cancelled before the workers were stopped.
+@pytest.mark.parametrize("rounds", [12, pytest.param(50, marks=pytest.mark.slow)])
+def test_local_pool_closed_early_stops_its_workers_quietly(tmp_path, rounds):
+    # Python 3.11's pool thread raised InvalidStateError (printed as a Traceback) when
+    # queued futures had been cancelled before the workers were stopped. 50 rounds failed
+    # on that code 3 runs in 4 (about 3% a round); the default tier's 12 rounds are a smoke
+    # test, the slow tier (run by CI) keeps the 50.
     script = tmp_path / "closed_early.py"
     script.write_text(POOL_CLOSED_EARLY)
     proc = subprocess.run(
-        [sys.executable, str(script)],
+        [sys.executable, str(script), str(rounds)],
         cwd=ROOT,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         capture_output=True,

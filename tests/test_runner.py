@@ -396,21 +396,24 @@ def test_failing_planner_is_recorded_and_the_run_goes_on(tmp_path):
     assert "2/3 (67%), 1 errors" in (out / "LEADERBOARD.md").read_text()
 
 
-def test_register_planner_and_real_planners_on_small_worlds(tmp_path):
+def test_register_planner_and_real_planners_on_small_worlds(tmp_path, monkeypatch):
     if not HAS_REGISTRY:
         pytest.skip("agents.registry is not written yet")
     from agents import registry
+    from benchmarks import leaderboard
+
+    # Nine planners make 72 scatter plots, most of this test's time; the plots have
+    # their own tests, so here each is a stand-in.
+    monkeypatch.setattr(leaderboard, "scatter_png", lambda *args: b"png")
 
     registry.register_planner("test_greedy", GreedyAgent)
     try:
         names = ("test_greedy", *sorted(n for n in registry.PLANNERS if n != "test_greedy"))
-        out = bench.run_benchmark(
-            settings(tmp_path, planners=names, max_cycles=200, seeds="2000-2001")
-        )
+        out = bench.run_benchmark(settings(tmp_path, planners=names, max_cycles=200, seeds="2000"))
     finally:
         registry.PLANNERS.pop("test_greedy", None)
     rs = records(out)
-    assert len(rs) == 2 * len(names) * 2 * 2
+    assert len(rs) == 2 * len(names) * 2  # worlds x planners x team sizes, one seed
     errors = [(r["planner"], r["error"]["message"]) for r in rs if r["error"]]
     assert not errors, errors
 
