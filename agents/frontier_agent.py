@@ -138,7 +138,7 @@ class FrontierPlanner:
         to_goal = np.zeros(len(frontiers))
         if frontiers:
             dist = self._subgoals.subgoal_distances(
-                view.known, view.cells, frontiers, view.goal_cell
+                view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
             )
             to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
             to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)

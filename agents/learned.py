@@ -525,7 +525,12 @@ class LearnedRule:
         view = problem.view
         chosen = [problem.frontiers[k] for k in kept]
         dist = subgoals.subgoal_distances(
-            view.known, view.cells, chosen, view.goal_cell, between_frontiers=True
+            view.known,
+            view.cells,
+            chosen,
+            view.goal_cell,
+            between_frontiers=True,
+            robots_to_goal=False,
         )
         to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
         between = np.asarray(dist.frontier_to_frontier, dtype=np.float64)

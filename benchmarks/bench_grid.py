@@ -173,15 +173,24 @@ def bench_stopped_search(repeats: int) -> dict[str, object]:
             )
             for side, samples in pair.items():
                 times.setdefault(name, {}).setdefault(side, []).extend(samples)
-        all_jobs = _times(
-            lambda v=view, f=frontiers: subgoals.subgoal_distances(
-                v.known, v.cells, f, v.goal_cell
-            ),
+
+        def every(v=view, f=frontiers):
+            return subgoals.subgoal_distances(v.known, v.cells, f, v.goal_cell)
+
+        def planners(v=view, f=frontiers):
+            return subgoals.subgoal_distances(
+                v.known, v.cells, f, v.goal_cell, robots_to_goal=False
+            )
+
+        calls = _interleaved(
+            {
+                "subgoal_distances (all three, one call)": every,
+                "subgoal_distances as the planners call it (no goal -> robots)": planners,
+            },
             repeats,
         )
-        times.setdefault("subgoal_distances (all three, one call)", {}).setdefault(
-            "stopped", []
-        ).extend(all_jobs)
+        for name, samples in calls.items():
+            times.setdefault(name, {}).setdefault("stopped", []).extend(samples)
     return {
         "maps": [f"seed {c['seed']} step {c['step']}" for c in maps],
         "grid_shape": list(maps[0]["view"].known.shape),

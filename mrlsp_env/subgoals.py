@@ -84,13 +84,13 @@ class SubgoalDistances:
             frontier points through known free cells and frontier cells; ``None``
             unless asked for.
         robot_to_goal: ``float64[n]``, robot -> goal through every cell not known
-            occupied (the optimistic distance).
+            occupied (the optimistic distance); ``None`` unless asked for.
     """
 
     robot_to_frontier: np.ndarray
     frontier_to_goal: np.ndarray
     frontier_to_frontier: np.ndarray | None
-    robot_to_goal: np.ndarray
+    robot_to_goal: np.ndarray | None
 
 
 def _one_cell(name: str, cell: Any) -> tuple[int, int]:
@@ -212,6 +212,7 @@ def subgoal_distances(
     goal_cell: Sequence[int],
     *,
     between_frontiers: bool = False,
+    robots_to_goal: bool = True,
 ) -> SubgoalDistances:
     """Return every distance [cells] between robots, frontiers and the goal, in one call.
 
@@ -238,9 +239,13 @@ def subgoal_distances(
         goal_cell: Integer ``(row, col)`` of the goal.
         between_frontiers: Also compute ``frontier_to_frontier`` (``m - 1`` more
             fields; only the learned planners need it).
+        robots_to_goal: Compute ``robot_to_goal`` (one field). The planners pass
+            False: none of them reads it, and its search through all of the space not
+            known occupied is a third of the call's time in a partly explored office.
 
     Returns:
-        The distances; ``frontier_to_frontier`` is None unless ``between_frontiers``.
+        The distances; ``frontier_to_frontier`` is None unless ``between_frontiers``,
+        ``robot_to_goal`` None unless ``robots_to_goal``.
 
     Raises:
         TypeError: wrong dtypes, or ``frontiers`` holds something other than
@@ -263,7 +268,9 @@ def subgoal_distances(
         else np.zeros((0, 2), dtype=np.int64),
     )
     robot_to_frontier, frontier_to_goal, frontier_to_frontier, robot_to_goal = (
-        _core.subgoal_distances(grid, robots, points, cells, goal, bool(between_frontiers))
+        _core.subgoal_distances(
+            grid, robots, points, cells, goal, bool(between_frontiers), bool(robots_to_goal)
+        )
     )
     return SubgoalDistances(
         robot_to_frontier=robot_to_frontier,

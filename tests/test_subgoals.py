@@ -106,6 +106,14 @@ def check_map(known, robots, goal, field=grid.distance_field) -> list[subgoals.F
     np.testing.assert_array_equal(plain.robot_to_frontier, d.robot_to_frontier)
     np.testing.assert_array_equal(plain.frontier_to_goal, d.frontier_to_goal)
     np.testing.assert_array_equal(plain.robot_to_goal, d.robot_to_goal)
+    # As the planners call it: no robot-to-goal search, every other distance the same.
+    bare = subgoals.subgoal_distances(
+        known, robots, frontiers, goal, between_frontiers=True, robots_to_goal=False
+    )
+    assert bare.robot_to_goal is None
+    np.testing.assert_array_equal(bare.robot_to_frontier, d.robot_to_frontier)
+    np.testing.assert_array_equal(bare.frontier_to_goal, d.frontier_to_goal)
+    np.testing.assert_array_equal(bare.frontier_to_frontier, d.frontier_to_frontier)
     return frontiers
 
 

@@ -163,6 +163,8 @@ pub struct SubgoalQuery<'a> {
     pub goal: (usize, usize),
     /// Whether to compute the frontier-to-frontier matrix (one field per frontier).
     pub between_frontiers: bool,
+    /// Whether to compute the robot-to-goal distances (one more field).
+    pub robots_to_goal: bool,
 }
 
 /// Distances [cells] between robots, frontiers and the goal; `inf` where unreachable.
@@ -175,8 +177,9 @@ pub struct SubgoalDistances {
     /// `[m, m]` row-major, symmetric with a zero diagonal: between frontier points
     /// through known free and frontier cells; `None` unless asked for.
     pub frontier_to_frontier: Option<Vec<f64>>,
-    /// `[n]`: robot -> goal through every cell not known occupied.
-    pub robot_to_goal: Vec<f64>,
+    /// `[n]`: robot -> goal through every cell not known occupied; `None` unless asked
+    /// for.
+    pub robot_to_goal: Option<Vec<f64>>,
 }
 
 /// The scratch memory of the searches.
@@ -331,7 +334,11 @@ pub fn subgoal_distances(
         known_space[shape.index(row, col)] = 1;
     }
     let unknown: Vec<u8> = known.iter().map(|&v| u8::from(v == UNKNOWN)).collect();
-    let optimistic: Vec<u8> = known.iter().map(|&v| u8::from(v != OCCUPIED)).collect();
+    let optimistic: Vec<u8> = if query.robots_to_goal && !query.robots.is_empty() {
+        known.iter().map(|&v| u8::from(v != OCCUPIED)).collect()
+    } else {
+        Vec::new()
+    };
     let points = query.frontier_points;
     let (n, m) = (query.robots.len(), points.len());
 
@@ -350,7 +357,7 @@ pub fn subgoal_distances(
             });
         }
     }
-    if n > 0 {
+    if n > 0 && query.robots_to_goal {
         jobs.push(Job {
             mask: &optimistic,
             source: query.goal,
@@ -375,7 +382,9 @@ pub fn subgoal_distances(
     } else {
         (Vec::new(), Vec::new())
     };
-    let robot_to_goal = if n > 0 { next() } else { Vec::new() };
+    let robot_to_goal = query
+        .robots_to_goal
+        .then(|| if n > 0 { next() } else { Vec::new() });
     let frontier_to_frontier = query.between_frontiers.then(|| {
         let mut matrix = vec![0.0; m * m];
         for i in 0..m.saturating_sub(1) {
@@ -444,11 +453,26 @@ mod tests {
             frontier_cells: &cells,
             goal: (1, 5),
             between_frontiers: true,
+            robots_to_goal: true,
         };
         let d = subgoal_distances(&known, shape, &query, &mut SubgoalWorkspace::new()).unwrap();
         let diag_then_side = DIAGONAL_COST + 1.0;
         assert_eq!(d.robot_to_frontier, vec![diag_then_side, diag_then_side]);
-        assert_eq!(d.robot_to_goal, vec![4.0]);
+        assert_eq!(d.robot_to_goal, Some(vec![4.0]));
+        // Not asked for, the robot-to-goal field is not searched; the rest is unchanged.
+        let without = SubgoalQuery {
+            robots_to_goal: false,
+            ..query
+        };
+        let w = subgoal_distances(&known, shape, &without, &mut SubgoalWorkspace::new()).unwrap();
+        assert_eq!(w.robot_to_goal, None);
+        assert_eq!(
+            SubgoalDistances {
+                robot_to_goal: d.robot_to_goal.clone(),
+                ..w
+            },
+            d
+        );
         // From the goal (known free) into unknown space: one diagonal step plus one side.
         assert_eq!(d.frontier_to_goal, vec![diag_then_side, diag_then_side]);
         assert_eq!(d.frontier_to_frontier, Some(vec![0.0, 2.0, 2.0, 0.0]));
@@ -480,6 +504,7 @@ mod tests {
             frontier_cells: &cells,
             goal: (70, 60),
             between_frontiers: true,
+            robots_to_goal: true,
         };
         let d = subgoal_distances(&known, shape, &query, &mut SubgoalWorkspace::new()).unwrap();
         let mut known_space: Vec<u8> = known.iter().map(|&v| u8::from(v == FREE)).collect();
@@ -506,6 +531,7 @@ mod tests {
             frontier_cells: &[],
             goal: (39, 29),
             between_frontiers: true,
+            robots_to_goal: true,
         };
         let once =
             subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
@@ -532,6 +558,7 @@ mod tests {
             frontier_cells: &[],
             goal,
             between_frontiers: false,
+            robots_to_goal: true,
         };
         assert!(matches!(
             subgoal_distances(&known, shape, &query(&[(1, 0)], (0, 0)), &mut ws),
@@ -548,7 +575,8 @@ mod tests {
             })
         ));
         let empty = subgoal_distances(&known, shape, &query(&[], (0, 0)), &mut ws).unwrap();
-        assert!(empty.robot_to_goal.is_empty() && empty.frontier_to_frontier.is_none());
+        assert_eq!(empty.robot_to_goal, Some(Vec::new()));
+        assert!(empty.frontier_to_frontier.is_none());
         assert!(extract_frontiers(&[], Shape::new(0, 0)).unwrap().is_empty());
     }
 }
