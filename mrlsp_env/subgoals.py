@@ -226,10 +226,11 @@ def subgoal_distances(
     - ``frontier_to_frontier[j, k]``: between frontier points through known free cells
       and frontier cells, as for the robots;
     - ``robot_to_goal[i]``: robot ``i`` -> the goal through every cell that is not known
-      occupied (unknown space assumed free).
+      occupied (unknown space assumed free), unless ``robots_to_goal`` is False.
 
-    The work (``n + 2`` distance fields, plus ``m - 1`` for ``frontier_to_frontier``)
-    runs in Rust without the GIL; each search stops once the distances it gives are final.
+    The work (``n + 2`` distance fields, one fewer without ``robots_to_goal``, plus
+    ``m - 1`` for ``frontier_to_frontier``) runs in Rust without the GIL; each search
+    stops once the distances it gives are final.
 
     Args:
         known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.

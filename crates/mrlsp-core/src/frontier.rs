@@ -317,7 +317,7 @@ fn run_jobs(
 /// - goal -> frontier point: through unknown cells only (the goal is a source even
 ///   when it is known);
 /// - frontier point <-> frontier point: through known free cells and the frontier cells;
-/// - robot -> goal: through every cell not known occupied (optimistic).
+/// - robot -> goal: through every cell not known occupied (optimistic), when asked.
 pub fn subgoal_distances(
     known: &[i8],
     shape: Shape,
