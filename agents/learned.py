@@ -77,6 +77,12 @@ class SubgoalPropertyCache:
             than this fraction of its distance at the last evaluation (a nearer view);
             ``None``: never (the reference evaluates each frontier once).
         p_logit_bias: Added to the network's ``P_S`` logit (a recalibration; 0: none).
+        view_weight: Weight of a new view's estimate of a frontier that continues one
+            already evaluated (exactly one evaluated lineage parent, or a re-evaluation
+            from a nearer view) against the properties it continues: ``1`` keeps the new
+            estimate alone (the reference), ``0.5`` averages the two. Each estimate of a
+            subgoal is a noisy reading of the same quantities, so the weighted mean
+            carries the earlier views along the frontier's lineage.
 
     Attributes:
         evaluated: Frontier evaluations so far (re-evaluations included).
@@ -92,10 +98,12 @@ class SubgoalPropertyCache:
         image_shape: tuple[int, int] = IMAGE_SHAPE,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
+        view_weight: float = 1.0,
     ) -> None:
         """Start empty."""
         self.estimator = estimator
         self.p_logit_bias = p_logit_bias
+        self.view_weight = float(view_weight)
         self.image_shape = image_shape
         self.reestimate_ratio = reestimate_ratio
         self._props: dict[int, tuple[float, float, float]] = {}
@@ -118,7 +126,9 @@ class SubgoalPropertyCache:
             problem: The step's candidates.
             parents: Lineage of the new frontiers (:func:`agents.commitment.frontier_parents`);
                 a frontier with two or more evaluated parents (a merge) takes the
-                properties of the one with the highest ``P_S`` if that exceeds its own.
+                properties of the one with the highest ``P_S`` if that exceeds its own;
+                one with a single evaluated parent (a continuation) takes the
+                ``view_weight`` mean of its own estimate and the parent's.
         """
         frontiers = problem.frontiers
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
@@ -163,8 +173,8 @@ class SubgoalPropertyCache:
                 own = (float(prob[j]), float(success[j]), float(exploration[j]))
                 if nearest is not None:
                     self._seen_from[fid] = float(nearest[k])
-                if k in repeat:
-                    self._props[fid] = own  # the same frontier, seen from nearer
+                if k in repeat:  # the same frontier, seen from nearer
+                    self._props[fid] = self._blend(own, self._props[fid])
                     continue
                 known = [
                     self._props[p] for p, _ in (parents or {}).get(fid, ()) if p in self._props
@@ -174,6 +184,8 @@ class SubgoalPropertyCache:
                     if best[0] > own[0]:
                         own = best
                         self.inherited += 1
+                elif known:
+                    own = self._blend(own, known[0])
                 self._props[fid] = own
             self.evaluated += len(order)
             self.reestimated += len(repeat)
@@ -182,6 +194,19 @@ class SubgoalPropertyCache:
         values = np.array([self._props[int(f.id)] for f in frontiers], dtype=np.float64)
         values = values.reshape(len(frontiers), 3)
         return SubgoalProps(values[:, 0], values[:, 1], values[:, 2])
+
+    def _blend(
+        self, own: tuple[float, float, float], before: tuple[float, float, float]
+    ) -> tuple[float, float, float]:
+        """``view_weight`` of a new estimate plus the rest of the one it continues."""
+        w = self.view_weight
+        if w == 1.0:
+            return own
+        return (
+            w * own[0] + (1.0 - w) * before[0],
+            w * own[1] + (1.0 - w) * before[1],
+            w * own[2] + (1.0 - w) * before[2],
+        )
 
 
 @dataclass(frozen=True)
@@ -244,6 +269,9 @@ class LearnedRule:
             this fraction of the distance it was evaluated from
             (:class:`SubgoalPropertyCache`); ``None``: once (the reference).
         p_logit_bias: Added to the network's ``P_S`` logit before planning (0: none).
+        view_weight: Weight of a continuing frontier's new estimate against the
+            properties it continues (:class:`SubgoalPropertyCache`); ``1``: the new
+            estimate alone (the reference).
 
     Attributes:
         last_props: ``{frontier id: (P_S, R_S, R_E)}`` of the last step's candidates.
@@ -273,6 +301,7 @@ class LearnedRule:
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
+        view_weight: float = 1.0,
     ) -> None:
         """Store the settings; :meth:`reset` loads the weights and starts an episode."""
         check_flag("correct_low_prob", correct_low_prob)
@@ -291,6 +320,7 @@ class LearnedRule:
         if reestimate_ratio is not None:
             check_number("reestimate_ratio", reestimate_ratio, above=0, below=1)
         check_number("p_logit_bias", p_logit_bias)
+        check_number("view_weight", view_weight, maximum=1, above=0)
         self.choice = choice
         self.label = label
         self.weights = weights
@@ -304,6 +334,7 @@ class LearnedRule:
         self.watchdog_window = watchdog_window
         self.reestimate_ratio = None if reestimate_ratio is None else float(reestimate_ratio)
         self.p_logit_bias = float(p_logit_bias)
+        self.view_weight = float(view_weight)
         self._estimator = estimator
         self._cache: SubgoalPropertyCache | None = None
         self._commit = Commitments()
@@ -363,7 +394,10 @@ class LearnedRule:
                 )
             estimator = _estimator(source)
         self._cache = SubgoalPropertyCache(
-            estimator, reestimate_ratio=self.reestimate_ratio, p_logit_bias=self.p_logit_bias
+            estimator,
+            reestimate_ratio=self.reestimate_ratio,
+            p_logit_bias=self.p_logit_bias,
+            view_weight=self.view_weight,
         )
         self._commit = Commitments()
         self._watchdog = (

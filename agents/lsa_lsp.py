@@ -75,7 +75,7 @@ class LSALSPAgent(FrontierAgent):
         **settings: The other settings of :class:`~agents.learned.LearnedRule`
             (``correct_low_prob``, ``tie_tolerance``, ``commit_margin``,
             ``commit_fraction``, ``lineage``, ``min_exploration_cost``,
-            ``watchdog_window``, ``reestimate_ratio``, ``p_logit_bias``).
+            ``watchdog_window``, ``reestimate_ratio``, ``p_logit_bias``, ``view_weight``).
     """
 
     name = "lsa_lsp"
@@ -95,6 +95,7 @@ class LSALSPAgent(FrontierAgent):
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
+        view_weight: float = 1.0,
     ) -> None:
         """Build the learned rule with LSA-LSP's choice."""
         rule = LearnedRule.from_arguments(LSPChoice(), type(self).__name__, locals())

@@ -218,6 +218,7 @@ class MRLSPAgent(FrontierAgent):
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
         reestimate_ratio: Re-evaluate a frontier from a nearer view (``None``: never).
         p_logit_bias: Added to the network's ``P_S`` logit (0: none).
+        view_weight: Weight of a continuing frontier's new estimate (1: the new one alone).
     """
 
     name = "mrlsp"
@@ -240,6 +241,7 @@ class MRLSPAgent(FrontierAgent):
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
+        view_weight: float = 1.0,
     ) -> None:
         """Build the learned rule with MR-LSP's choice."""
         choice = MRLSPChoice(samples, exploration, max_planning_subgoals)

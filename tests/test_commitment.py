@@ -121,6 +121,35 @@ def test_a_merge_keeps_the_best_parent_a_continuation_takes_the_new_estimate():
     assert props.prob_feasible.tolist() == [0.11]
 
 
+def test_view_weight_averages_a_continuation_with_the_estimate_it_continues():
+    # Validation seed 1565 (LSA-LSP, 2 robots): the hallway frontier towards the goal
+    # went P 0.99 -> 0.16 in one step as it moved ahead of the robot, and the team left.
+    ests = [0.99, 0.16, 0.5, 0.0, 0.2, 0.7]
+    cache = SubgoalPropertyCache(ScriptedEstimator(ests), view_weight=0.5)
+    hall = row(0, 10, 0, 5)
+    cache.props(_problem([hall]))
+    ahead = row(1, 10, 1, 6)  # one parent: a continuation
+    got = cache.props(_problem([ahead]), frontier_parents([hall], [ahead], 4.0))
+    np.testing.assert_allclose(got.prob_feasible, [0.5 * 0.16 + 0.5 * 0.99])
+    np.testing.assert_allclose(got.success_cost, [10.0])  # both views said 10
+    further = row(2, 10, 2, 7)  # the mean carries the earlier views along the lineage
+    got = cache.props(_problem([further]), frontier_parents([ahead], [further], 4.0))
+    np.testing.assert_allclose(got.prob_feasible, [0.5 * 0.5 + 0.5 * 0.575])
+    # A merge still takes its best parent; a frontier with no parent its own estimate.
+    side = row(3, 10, 8, 9)
+    cache.props(_problem([further, side]), {})
+    merged = row(4, 10, 2, 9)
+    got = cache.props(_problem([merged]), frontier_parents([further, side], [merged], 4.0))
+    np.testing.assert_allclose(got.prob_feasible, [0.5375])
+    alone = row(5, 30, 0, 3)
+    assert cache.props(_problem([alone]), {}).prob_feasible.tolist() == [0.7]
+    # The default (1) is the reference: the new estimate alone.
+    ref = SubgoalPropertyCache(ScriptedEstimator([0.99, 0.16]))
+    ref.props(_problem([hall]))
+    got = ref.props(_problem([ahead]), frontier_parents([hall], [ahead], 4.0))
+    assert got.prob_feasible.tolist() == [0.16]
+
+
 def test_a_frontier_is_evaluated_again_from_a_nearer_view_only_when_asked():
     import dataclasses
 
@@ -292,6 +321,9 @@ def test_bad_commitment_settings():
             MRLSPAgent(reestimate_ratio=bad)
     with pytest.raises(ValueError, match="p_logit_bias"):
         LSALSPAgent(p_logit_bias=float("inf"))
+    for bad in (0, -0.5, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="view_weight"):
+            MRLSPAgent(view_weight=bad)
 
 
 def test_lsa_commitment_keeps_the_team_within_the_margin_and_leaves_beyond_it():
