@@ -40,6 +40,7 @@ from agents.protocol import TaskInfo
 from mrlsp_env.checks import check_flag, check_int, check_number
 
 __all__ = [
+    "DEFAULT_VIEW_WEIGHT",
     "LSA_LSP_COMMIT_MARGIN",
     "LSPChoice",
     "LSPStep",
@@ -54,6 +55,12 @@ _ESTIMATORS: dict[str, Any] = {}
 #: (``benchmarks/results/sweeps/commit_margin_lsa_office``), so LSA-LSP and one-robot
 #: MR-LSP follow the reference and replan freely (ties and lineage still apply).
 LSA_LSP_COMMIT_MARGIN: float | None = None
+
+#: The learned planners' default ``view_weight`` (a continuing frontier's new estimate
+#: counts 0.3, the properties it continues 0.7), chosen on office validation maps
+#: 1500-1539 from 1, 0.7, 0.5, 0.3: LSA-LSP 145.5 / 120.7 / 173.9 -> 97.8 / 102.5 / 111.0 m
+#: (1 / 2 / 3 robots), MR-LSP within noise; ``benchmarks/results/sweeps/README.md``.
+DEFAULT_VIEW_WEIGHT = 0.3
 
 
 def _estimator(source: str | os.PathLike[str]) -> Any:
@@ -202,11 +209,8 @@ class SubgoalPropertyCache:
         w = self.view_weight
         if w == 1.0:
             return own
-        return (
-            w * own[0] + (1.0 - w) * before[0],
-            w * own[1] + (1.0 - w) * before[1],
-            w * own[2] + (1.0 - w) * before[2],
-        )
+        p, s, e = (w * a + (1.0 - w) * b for a, b in zip(own, before, strict=True))
+        return (p, s, e)
 
 
 @dataclass(frozen=True)

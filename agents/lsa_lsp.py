@@ -16,6 +16,10 @@ Each step:
    network's estimate (the reference copies the nearest parent's properties only until
    the network has run; this rule keeps what the parents knew). ``R_E`` is at least
    ``min_exploration_cost`` (default two moves: one past the frontier and one back).
+   A frontier with exactly one lineage parent continues it: its properties are
+   ``view_weight`` (default :data:`~agents.learned.DEFAULT_VIEW_WEIGHT`, 0.3) of the new
+   estimate plus the rest of the parent's, so one bad view cannot undo what the earlier
+   views of that subgoal said (the reference takes the new estimate alone).
 2. At most 12 subgoals are kept (:func:`agents.lsp.select_subgoals`: drop ``P_S = 0``,
    the robots' committed subgoals, the 2 with smallest ``d + d_goal`` over the team's
    closest robot, then by decreasing ``P_S``).
@@ -36,9 +40,9 @@ Each step:
    targets while the team map is unchanged and a robot returns to a cell it left; the
    episode's ``planner_stats`` count how often (``watchdog_triggers``).
 
-``tie_tolerance=None, lineage=False, min_exploration_cost=0, watchdog_window=None`` (and
-no ``commit_margin``) is the reference planner. The goal, unreachable-frontier and
-blocking rules are those of every frontier planner
+``tie_tolerance=None, lineage=False, min_exploration_cost=0, watchdog_window=None,
+view_weight=1`` (and no ``commit_margin``) is the reference planner. The goal,
+unreachable-frontier and blocking rules are those of every frontier planner
 (:class:`agents.frontier_agent.FrontierPlanner`); the shared navigation layer drives. If
 no subgoal has ``P_S > 0`` the step falls back to the optimistic cost
 ``d_i(s) + d_goal(s)``.
@@ -55,7 +59,7 @@ from typing import Any
 
 from agents.commitment import DEFAULT_COMMIT_FRACTION, DEFAULT_TIE_TOLERANCE
 from agents.frontier_agent import FrontierAgent
-from agents.learned import LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPChoice
+from agents.learned import DEFAULT_VIEW_WEIGHT, LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPChoice
 
 __all__ = ["LSA_LSP_COMMIT_MARGIN", "LSALSPAgent"]
 
@@ -95,7 +99,7 @@ class LSALSPAgent(FrontierAgent):
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
-        view_weight: float = 1.0,
+        view_weight: float = DEFAULT_VIEW_WEIGHT,
     ) -> None:
         """Build the learned rule with LSA-LSP's choice."""
         rule = LearnedRule.from_arguments(LSPChoice(), type(self).__name__, locals())

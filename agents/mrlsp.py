@@ -51,7 +51,7 @@ from agents.commitment import (
     choose_root_action,
 )
 from agents.frontier_agent import AssignmentProblem, FrontierAgent
-from agents.learned import LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPStep
+from agents.learned import DEFAULT_VIEW_WEIGHT, LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPStep
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
 from mrlsp_env.checks import check_int
 
@@ -218,7 +218,8 @@ class MRLSPAgent(FrontierAgent):
         watchdog_window: Limit-cycle watchdog window [steps] (``None``: off).
         reestimate_ratio: Re-evaluate a frontier from a nearer view (``None``: never).
         p_logit_bias: Added to the network's ``P_S`` logit (0: none).
-        view_weight: Weight of a continuing frontier's new estimate (1: the new one alone).
+        view_weight: Weight of a continuing frontier's new estimate (1: the new one alone;
+            default :data:`~agents.learned.DEFAULT_VIEW_WEIGHT`).
     """
 
     name = "mrlsp"
@@ -241,7 +242,7 @@ class MRLSPAgent(FrontierAgent):
         watchdog_window: int | None = 8,
         reestimate_ratio: float | None = None,
         p_logit_bias: float = 0.0,
-        view_weight: float = 1.0,
+        view_weight: float = DEFAULT_VIEW_WEIGHT,
     ) -> None:
         """Build the learned rule with MR-LSP's choice."""
         choice = MRLSPChoice(samples, exploration, max_planning_subgoals)

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from agents.learning import checkpoint, features, generate, labels, model, train
-from agents.learning.estimator import images_to_tensor
+from agents.learning.estimator import SubgoalEstimator, images_to_tensor
 from mrlsp_env import subgoals
 
 SQRT2 = math.sqrt(2.0)
@@ -375,3 +375,21 @@ def test_model_card_matches_the_shipped_weights():
     sections = [line for line in generated.splitlines() if line.startswith("| ")]
     for line in sections:
         assert line in card
+
+
+def test_estimates_do_not_depend_on_which_frontiers_share_a_batch():
+    # In float32 a batch and its images one by one differed by up to 2e-3 cells, enough to
+    # flip a near-tie; the float64 rounded estimates are bit-equal.
+    estimator = SubgoalEstimator.load("office")
+    height, width = estimator.net.config.image_shape
+    rng = np.random.default_rng(3)
+    images = rng.integers(0, 256, size=(7, 2 * height, 2 * width, 3), dtype=np.uint8)
+    positions = (rng.normal(size=(7, 4)) * 20).astype(np.float32)
+    batch = estimator.estimate(images, positions)
+    for i in range(7):
+        alone = estimator.estimate(images[i : i + 1], positions[i : i + 1])
+        for j in range(3):
+            assert alone[j][0] == batch[j][i]
+    # The copy is float64 and independent of later changes to the wrapped net.
+    assert next(estimator._net64.parameters()).dtype == torch.float64
+    assert next(estimator.net.parameters()).dtype == torch.float32

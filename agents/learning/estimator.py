@@ -3,8 +3,13 @@
 :class:`SubgoalEstimator` wraps a loaded :class:`~agents.learning.model.SubgoalNet`: it
 takes the uint8 images and positions of :func:`agents.learning.features.subgoal_inputs`
 and returns ``P_S``, ``R_S`` and ``R_E`` [cells] as numpy arrays, batched, without
-gradients. :func:`images_to_tensor` is the one conversion from stored images to network
-input, used by training and planning alike.
+gradients. Inference runs in float64 on a copy of the network and the outputs are rounded
+(:data:`LOGIT_DECIMALS`, :data:`COST_DECIMALS`), so the planners' decisions depend neither
+on the CPU's vector instructions nor on which frontiers share a batch: in float32 the costs
+moved by up to 2e-3 cells between a batch and single images, and by 7e-4 cells between
+AVX2 and SSE4.1 kernels, enough to flip a near-tie; in float64 both stay below 1e-11.
+:func:`images_to_tensor` is the one conversion from stored images to network input, used
+by training and planning alike.
 
 Example:
     >>> est = SubgoalEstimator.load("office")  # the shipped office weights
@@ -14,6 +19,7 @@ Example:
 
 from __future__ import annotations
 
+import copy
 import os
 from pathlib import Path
 
@@ -23,10 +29,21 @@ import torch
 from agents.learning.checkpoint import load_checkpoint
 from agents.learning.model import SubgoalNet
 
-__all__ = ["WEIGHTS_DIR", "SubgoalEstimator", "images_to_tensor", "shipped_weights"]
+__all__ = [
+    "COST_DECIMALS",
+    "LOGIT_DECIMALS",
+    "WEIGHTS_DIR",
+    "SubgoalEstimator",
+    "images_to_tensor",
+    "shipped_weights",
+]
 
 #: Folder of the shipped weights (``office.pt``, ``maze.pt``).
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+
+#: Decimals kept of the ``P_S`` logit and of the costs [cells] (float64 noise: ~1e-12).
+LOGIT_DECIMALS = 8
+COST_DECIMALS = 6
 
 
 def shipped_weights(world: str) -> Path:
@@ -74,11 +91,15 @@ class SubgoalEstimator:
         threads: torch threads used during :meth:`estimate` (restored afterwards);
             ``None`` keeps torch's setting. One thread is fastest for the few subgoals of
             a step, and does not oversubscribe the cores when episodes run in parallel.
+
+    The estimator runs a float64 copy of ``net`` made here; changing ``net`` afterwards
+    does not change the estimates.
     """
 
     def __init__(self, net: SubgoalNet, world: str | None = None, threads: int | None = 1) -> None:
         """Wrap ``net``."""
         self.net = net.eval()
+        self._net64 = copy.deepcopy(self.net).double().eval()
         self.world = world
         self.threads = threads
 
@@ -99,7 +120,8 @@ class SubgoalEstimator:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(prob_feasible, success_cost, exploration_cost)``, ``float64[k]`` each.
 
-        Costs are in cells and clipped at 0.
+        Costs are in cells and clipped at 0. The logit and the costs are rounded to
+        :data:`LOGIT_DECIMALS` and :data:`COST_DECIMALS` decimals.
 
         Args:
             images: ``uint8[k, h, w, 3]`` from :func:`~agents.learning.features.subgoal_inputs`.
@@ -109,16 +131,18 @@ class SubgoalEstimator:
         if k == 0:
             empty = np.zeros(0)
             return empty, empty.copy(), empty.copy()
-        x = images_to_tensor(images, self.net.config.image_shape)
-        p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1)
+        x = images_to_tensor(images, self.net.config.image_shape).double()
+        p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1).double()
         previous = torch.get_num_threads()
         if self.threads is not None and self.threads != previous:
             torch.set_num_threads(self.threads)
         try:
             with torch.inference_mode():
-                out = self.net(x, p).double().numpy()
+                out = self._net64(x, p).numpy()
         finally:
             if torch.get_num_threads() != previous:
                 torch.set_num_threads(previous)
-        prob = 1.0 / (1.0 + np.exp(-out[:, 0]))
-        return prob, np.maximum(out[:, 1], 0.0), np.maximum(out[:, 2], 0.0)
+        logit = np.round(out[:, 0], LOGIT_DECIMALS)
+        costs = np.round(out[:, 1:3], COST_DECIMALS)
+        prob = 1.0 / (1.0 + np.exp(-logit))
+        return prob, np.maximum(costs[:, 0], 0.0), np.maximum(costs[:, 1], 0.0)
