@@ -44,6 +44,7 @@ def _square(x):
     return x * x
 
 
+@pytest.mark.slow  # a whole Ray start and stop; the module's shared instance covers the rest
 def test_ray_instance_started_and_stopped_by_the_backend():
     # Before the module's fixture: map_unordered starts a local instance and stops it.
     assert not ray.is_initialized()

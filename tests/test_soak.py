@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from benchmarks import soak
 from mrlsp_env.envs.navigation import NavigationEnv
 
 PHASES = ("small_random", "full_random", "planner")
 
 
+@pytest.mark.slow  # every phase, ~20 s; the next test keeps a soak in the default tier
 def test_tiny_soak_writes_results_whose_counts_add_up(tmp_path):
     argv = [
         "--small-episodes=6",
