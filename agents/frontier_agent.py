@@ -8,10 +8,18 @@ estimator of subgoal properties). What they share lives here, in
 :class:`FrontierPlanner`: frontiers no robot can reach, or from which the goal cannot be
 reached, are dropped; once the goal is seen (known free and reachable through known free
 cells) every robot drives to it; with no frontiers left every robot drives to the goal
-optimistically (through unknown space). A frontier that a robot assigned to it cannot get
-any closer to (the navigation layer's "stay": e.g. unknown cells behind a wall corner that
-no scan reveals and no move reaches) is *blocked* while its cells are unchanged, and the
-team is assigned again without it, so no robot waits forever in front of it.
+optimistically (through unknown space).
+
+A robot that cannot get any closer to its frontier (the navigation layer's "stay") is
+next to cells of it that its scans do not reveal: unknown cells behind a wall corner,
+which the 8-connected field reaches diagonally between two walls. Those cells (the
+frontier's cells in the 3 x 3 cells around the robot) become *dead* for the episode, and
+the robots drive to the frontier's other cells. A frontier with no live cells left, or
+one the robot stalls in front of with no cell of it nearby (unreachable), is *blocked*
+while its cells are unchanged, and the team is assigned again without it, so no robot
+waits forever in front of it. (Blocking the whole frontier at the first stall lost the
+hallway frontier of office seed 2087 to one corner cell: a 16-cell frontier with
+``P_S`` 0.94, blocked at step 49, and the 3-robot team never reached the goal.)
 
 A rule is a callable ``rule(problem: AssignmentProblem) -> int64[n]`` (the frontier column
 of each robot, -1 for none). A rule with state may also have ``reset(task, seed)``
@@ -31,7 +39,7 @@ import numpy as np
 
 from agents.navigation import Navigator, Target, TeamView, goal_seen, team_view
 from agents.protocol import TaskInfo
-from mrlsp_env.maps.world import World
+from mrlsp_env.maps.world import UNKNOWN, World
 
 __all__ = ["AssignRule", "AssignmentProblem", "FrontierAgent", "FrontierPlanner"]
 
@@ -90,6 +98,8 @@ class FrontierPlanner:
         self._tracker = subgoals.FrontierTracker()
         self._subgoals = subgoals
         self.blocked: set[int] = set()
+        #: Unknown cells that a robot stalled next to without revealing them.
+        self.dead: set[tuple[int, int]] = set()
         self.previous_frontiers: list[Any] = []
         self.last_assignment: dict[str, int | None] = {}
         self.last_candidates: tuple[int, ...] = ()
@@ -134,6 +144,7 @@ class FrontierPlanner:
         frontiers = list(self._tracker.update(view.known))
         previous, self.previous_frontiers = self.previous_frontiers, frontiers
         self.blocked &= {int(f.id) for f in frontiers}
+        self.dead = {c for c in self.dead if view.known[c] == UNKNOWN}
         to_frontier = np.zeros((len(view.agents), len(frontiers)))
         to_goal = np.zeros(len(frontiers))
         if frontiers:
@@ -161,23 +172,31 @@ class FrontierPlanner:
             targets = [
                 Target.goal(view.goal_cell, through_unknown=True)
                 if s < 0
-                else Target(
-                    np.asarray(frontiers[keep[s]].cells, dtype=np.int64),
-                    False,
-                    int(frontiers[keep[s]].id),
-                )
+                else Target(self._live_cells(frontiers[keep[s]]), False, int(frontiers[keep[s]].id))
                 for s in columns
             ]
             actions = self._drive(view, targets)
-            stuck = {
-                t.frontier_id
-                for t, agent in zip(targets, view.agents, strict=True)
+            stuck = [
+                (t, view.cells[k])
+                for k, (t, agent) in enumerate(zip(targets, view.agents, strict=True))
                 if t.frontier_id is not None and actions[agent] == self.task.stay_action
-            }
+            ]
             if not stuck:
                 return actions
-            _log.debug("frontiers %s cannot be approached; blocking them", sorted(stuck))
-            self.blocked |= stuck
+            for target, cell in stuck:
+                near = np.abs(target.cells - cell[None, :]).max(axis=1) <= 1
+                self.dead |= {(int(r), int(c)) for r, c in target.cells[near]}
+                if not near.any() or near.all():
+                    _log.debug("frontier %s cannot be approached; blocking it", target.frontier_id)
+                    self.blocked.add(int(target.frontier_id))
+
+    def _live_cells(self, frontier: Any) -> np.ndarray:
+        """``int64[k, 2]``: the frontier's cells that are not dead (all if none are)."""
+        cells = np.asarray(frontier.cells, dtype=np.int64).reshape(-1, 2)
+        if not self.dead:
+            return cells
+        live = np.array([(int(r), int(c)) not in self.dead for r, c in cells], dtype=bool)
+        return cells[live] if live.any() else cells
 
     def _drive(self, view: TeamView, targets: list[Target]) -> dict[str, int]:
         self.last_assignment = {

@@ -24,6 +24,7 @@ from agents import (
 )
 from agents.assignment import assign_distinct
 from agents.known_map import COST_SLACK_CELLS, COST_SLACK_HIGH, COST_SLACK_LOW
+from agents.navigation import INFLATION_RADIUS_CELLS
 from agents.nearest_frontier import claim_nearest
 from mrlsp_env import grid, maze_v0, office_v0, sensing
 from mrlsp_env.maps import maze, office
@@ -166,6 +167,58 @@ def test_navigator_falls_back_to_the_raw_map_inside_the_inflation():
     position = np.array([1.0, 1.0])
     mask = sensing.action_masks(known, position[None])[0]
     assert nav.action(known, position, mask, target) == 0  # east, along the corridor
+
+
+def _corner_room():
+    """The traced office-2087 corner (hand-built): a room whose top-right corner cell is
+    diagonal, between two walls, to an unknown cell of the hallway's frontier; the room's
+    door into the hallway is four rows down."""
+    known = np.full((16, 22), -1, dtype=np.int8)
+    known[7:, :] = 1
+    known[8:15, 1:11] = 0  # the room
+    known[8:15, 12:18] = 0  # the hallway, unknown above row 7
+    known[7, 11:18] = -1
+    known[12:14, 11] = 0  # the door
+    return known
+
+
+def test_a_frontier_cell_behind_a_wall_corner_goes_dead_and_the_robot_drives_around():
+    from agents.frontier_agent import FrontierPlanner
+
+    known = _corner_room()
+    task = room_task(known.shape)
+    chosen = []
+
+    def rule(problem):
+        chosen.append([int(f.id) for f in problem.frontiers])
+        return np.array([0 if problem.frontiers else -1])
+
+    planner = FrontierPlanner(task, rule, INFLATION_RADIUS_CELLS)
+    position = np.array([8.0, 10.0])  # the room's top-right corner cell
+
+    def observe(position):
+        mask = sensing.action_masks(known, position[None])[0]
+        pose = np.array([position[1] * 0.5, position[0] * 0.5, 0.0])
+        goal = np.array([14 * 0.5, 2 * 0.5])  # (row 2, col 14): unknown, above the hallway
+        return {"robot_0": {"pose": pose, "map": known, "goal": goal, "action_mask": mask}}
+
+    # The 8-connected field reaches (7, 11) diagonally, so the robot is "there" and stays.
+    corner = Target(np.array([[7, 11]], dtype=np.int64))
+    nav = Navigator(task)
+    mask = observe(position)["robot_0"]["action_mask"]
+    assert nav.action(known, position, mask, corner) == task.stay_action
+    action = planner.act(observe(position))["robot_0"]
+    assert (7, 11) in planner.dead and (7, 12) not in planner.dead
+    assert planner.blocked == set(), "one unrevealable cell must not block the hallway frontier"
+    assert action != task.stay_action
+    assert len(chosen) == 2 and chosen[0] == chosen[1]  # assigned again, the same frontier
+    # Driven on this map, the robot leaves through the door and reaches the live cells.
+    for _ in range(40):
+        if action == task.stay_action:
+            break
+        position = sensing.move(known, position[None], [action])[0][0]
+        action = planner.act(observe(position))["robot_0"]
+    assert position[1] > 11.5 and position[0] < 9.5, position  # in the hallway, at its top
 
 
 # ---- the known-map oracle ----------------------------------------------------------------

@@ -170,9 +170,9 @@ def test_learned_driver_makes_dagger_data_that_trains_beside_the_optimistic_data
     dagger = generate.GenerateSettings(world="office", small=True, max_cycles=80, driver="lsa_lsp")
     digest = load_checkpoint(shipped_weights("office"))[1]["sha256"]
     assert dagger.to_json()["driver_weights_sha256"] == digest
-    # On small map 1003 the optimistic planner takes 29 steps, LSA-LSP 11.
-    generate.generate(plain, [1000, 1003], tmp_path / "plain", workers=0, progress=False)
-    generate.generate(dagger, [1000, 1003], tmp_path / "dagger", workers=0, progress=False)
+    # On small map 1004 the optimistic planner takes 6 steps, LSA-LSP 7.
+    generate.generate(plain, [1000, 1004], tmp_path / "plain", workers=0, progress=False)
+    generate.generate(dagger, [1000, 1004], tmp_path / "dagger", workers=0, progress=False)
     with pytest.raises(ValueError, match="other settings"):
         generate.generate(plain, [1002], tmp_path / "dagger", workers=0, progress=False)
     a = generate.load_shards(tmp_path / "plain")
@@ -180,10 +180,10 @@ def test_learned_driver_makes_dagger_data_that_trains_beside_the_optimistic_data
     assert len(b["seed"]) > 0
     # Another planner drives: its episode (and so its samples) differ where its path does.
     steps = {
-        name: json.loads((tmp_path / name / "manifest.json").read_text())["maps"]["1003"]["steps"]
+        name: json.loads((tmp_path / name / "manifest.json").read_text())["maps"]["1004"]["steps"]
         for name in ("plain", "dagger")
     }
-    assert steps == {"plain": 29, "dagger": 11}
+    assert steps == {"plain": 6, "dagger": 7}
     assert len(a["seed"]) != len(b["seed"])
 
     settings = train.TrainSettings(epochs=1, val_fraction=0.5)
