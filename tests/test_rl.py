@@ -363,6 +363,7 @@ def test_workers_give_the_same_results_as_in_process():
         remote.close()  # idempotent
 
 
+@pytest.mark.slow  # pickles and rebuilds worker processes; the worker-results test stays
 def test_pickling_the_vectorised_env():
     fns = [factory("maze", 2, max_cycles=30)]
     venv = MultiRobotVecEnv(fns, NO_PANO)

@@ -162,6 +162,7 @@ def kill_and_resume(tmp_path: Path, uninterrupted: Path, kills: int, seed: int) 
         assert TORN in log.read_text() + finished.stderr
 
 
+@pytest.mark.slow  # three subprocess kills and restarts; the power-cut test stays default
 def test_three_kills_at_random_moments_then_resume(tmp_path, uninterrupted):
     kill_and_resume(tmp_path, uninterrupted, kills=3, seed=3)
 
