@@ -1,23 +1,25 @@
-"""Per-step planner time of the learned planners with and without the course-holding rules.
+"""Per-step planner time of the learned planners now and as the first wave made them.
 
 Run::
 
     python -m benchmarks.bench_planner_step
 
-Issue 15 allows the rules that hold a learned planner's course (near-tie tolerance,
-commitment, frontier lineage, the ``R_E`` floor and the limit-cycle watchdog,
-:mod:`agents.commitment`) at most 20% more planner time per step. Times from different
-episodes would mix in how the episodes differ, so both planners here see the *same*
-observations: in every step of an episode driven by the planner with the rules
-("holding"), the same planner without them ("reference": ``tie_tolerance=None,
-commit_margin=None, lineage=False, min_exploration_cost=0, watchdog_window=None``) is
-asked too, in alternating order, and each ``act`` call is timed. Its actions are thrown
-away; it keeps its own state (its property cache) as it would. The shipped weights, on
-validation maps (default 1500-1504), one core.
+Issue 15 allows its changes at most 20% more planner time per step: the rules that hold
+a learned planner's course (near-tie tolerance, commitment, frontier lineage, the ``R_E``
+floor, the limit-cycle watchdog, :mod:`agents.commitment`; the view weight) and float64
+network inference (:class:`agents.learning.estimator.SubgoalEstimator`). Times from
+different episodes would mix in how the episodes differ, so three planners here see the
+*same* observations: in every step of an episode driven by the default planner
+("holding"), the same planner with the rules off ("reference": :data:`REFERENCE_RULE`)
+and with the rules off and float32 inference ("first_wave") are asked too, in rotating
+order, and each ``act`` call is timed. Their actions are thrown away; each keeps its own
+state (its property cache) as it would. The shipped weights, on validation maps
+(default 1500-1504), one core.
 
 It writes ``benchmarks/results/planner_step.json`` and ``planner_step.md``: per world,
-planner and team size the mean and median ``act`` time of each and their ratio (total
-time over the same steps).
+planner and team size the mean and median ``act`` time of each, and the ratios of total
+time over the same steps: holding / first wave (the limit), holding / reference (the
+rules) and reference / first wave (float64).
 """
 
 from __future__ import annotations
@@ -48,7 +50,12 @@ REFERENCE_RULE: dict[str, Any] = {
     "lineage": False,
     "min_exploration_cost": 0.0,
     "watchdog_window": None,
+    "view_weight": 1.0,
 }
+
+#: The planners timed side by side: the defaults, the rules off, and the rules off with
+#: float32 inference (the first wave's planner).
+VARIANTS = ("holding", "reference", "first_wave")
 
 #: (world, planner, robots) measured.
 CASES = (
@@ -68,72 +75,87 @@ def _pin_one_core() -> str:
         return "not pinned"
 
 
+def _first_wave_estimator(world: str) -> Any:
+    """The shipped weights of ``world`` run in float32, as the first-wave planners did."""
+    from agents.learning.estimator import SubgoalEstimator
+
+    return SubgoalEstimator.load(world, precision="float32")
+
+
 def measure(world: str, planner: str, robots: int, seeds: Sequence[int]) -> dict[str, Any]:
-    """Time both planners' ``act`` on the same observation stream of each seed."""
+    """Time the three planners' ``act`` on the same observation stream of each seed."""
     from agents.protocol import TaskInfo
     from agents.registry import make_agent
     from mrlsp_env import make
 
-    holding_ms: list[float] = []
-    reference_ms: list[float] = []
+    fast = _first_wave_estimator(world)
+    times: dict[str, list[float]] = {name: [] for name in VARIANTS}
     for seed in seeds:
         env = make(world, num_robots=robots, camera=True)
         observations, _ = env.reset(seed=seed)
         task = TaskInfo.from_env(env)
-        holding = make_agent(planner)
-        reference = make_agent(planner, **REFERENCE_RULE)
-        holding.reset(task, seed=seed)
-        reference.reset(task, seed=seed)
+        agents = {
+            "holding": make_agent(planner),
+            "reference": make_agent(planner, **REFERENCE_RULE),
+            "first_wave": make_agent(planner, estimator=fast, **REFERENCE_RULE),
+        }
+        for agent in agents.values():
+            agent.reset(task, seed=seed)
         step = 0
         while env.agents:
-            order = (holding, reference) if step % 2 == 0 else (reference, holding)
-            for agent in order:
+            names = list(VARIANTS)
+            shift = step % len(names)
+            for name in names[shift:] + names[:shift]:
                 started = time.perf_counter()
-                result = agent.act(observations)
-                took = 1e3 * (time.perf_counter() - started)
-                if agent is holding:
+                result = agents[name].act(observations)
+                times[name].append(1e3 * (time.perf_counter() - started))
+                if name == "holding":
                     actions = result
-                    holding_ms.append(took)
-                else:
-                    reference_ms.append(took)
             observations, *_ = env.step(actions)
             step += 1
-    return {
+    case: dict[str, Any] = {
         "world": world,
         "planner": planner,
         "robots": robots,
         "seeds": list(seeds),
-        "steps": len(holding_ms),
-        "holding_ms_mean": statistics.fmean(holding_ms),
-        "holding_ms_median": statistics.median(holding_ms),
-        "reference_ms_mean": statistics.fmean(reference_ms),
-        "reference_ms_median": statistics.median(reference_ms),
-        "ratio": sum(holding_ms) / sum(reference_ms),
+        "steps": len(times["holding"]),
     }
+    for name, values in times.items():
+        case[f"{name}_ms_mean"] = statistics.fmean(values)
+        case[f"{name}_ms_median"] = statistics.median(values)
+    case["ratio"] = sum(times["holding"]) / sum(times["first_wave"])
+    case["rules_ratio"] = sum(times["holding"]) / sum(times["reference"])
+    case["precision_ratio"] = sum(times["reference"]) / sum(times["first_wave"])
+    return case
 
 
 def _markdown(result: dict[str, Any]) -> str:
     lines = [
-        "# Per-step planner time: course-holding rules on vs off",
+        "# Per-step planner time: issue 15's planners against the first wave's",
         "",
         f"Command: `{result['command']}`  ",
         f"Commit: `{result['commit']}`, date {result['date']}  ",
         f"Machine: {result['machine']} ({result['pinning']})",
         "",
-        "Both planners act on the same observations every step (module docstring of "
-        "`benchmarks/bench_planner_step.py`); ratio = total time with the rules / without, "
-        f"over the same steps. Issue 15's limit: ratio <= {result['limit']:.2f}.",
+        "Three planners act on the same observations every step (module docstring of "
+        "`benchmarks/bench_planner_step.py`): *now* (the defaults: course-holding rules, "
+        "float64 inference), *rules off* (float64) and *first wave* (rules off, float32 "
+        "inference). Ratios are total times over the same steps. Issue 15's limit: "
+        f"now / first wave <= {result['limit']:.2f}.",
         "",
-        "| world | planner | robots | steps | with rules, mean (median) [ms] "
-        "| reference, mean (median) [ms] | ratio | within limit |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
+        "| world | planner | robots | steps | now, mean (median) [ms] "
+        "| rules off [ms] | first wave [ms] | rules | float64 | now / first wave "
+        "| within limit |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for c in result["cases"]:
         lines.append(
             f"| {c['world']} | {c['planner']} | {c['robots']} | {c['steps']} "
             f"| {c['holding_ms_mean']:.2f} ({c['holding_ms_median']:.2f}) "
             f"| {c['reference_ms_mean']:.2f} ({c['reference_ms_median']:.2f}) "
-            f"| {c['ratio']:.3f} | {'yes' if c['ratio'] <= result['limit'] else 'no'} |"
+            f"| {c['first_wave_ms_mean']:.2f} ({c['first_wave_ms_median']:.2f}) "
+            f"| {c['rules_ratio']:.3f} | {c['precision_ratio']:.3f} | {c['ratio']:.3f} "
+            f"| {'yes' if c['ratio'] <= result['limit'] else 'no'} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -161,7 +183,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         case = measure(world, planner, robots, seeds)
         print(
             f"{world} {planner} {robots} robots: {case['holding_ms_mean']:.2f} vs "
-            f"{case['reference_ms_mean']:.2f} ms/step (x{case['ratio']:.3f})",
+            f"{case['first_wave_ms_mean']:.2f} ms/step (x{case['ratio']:.3f})",
             file=sys.stderr,
         )
         cases.append(case)

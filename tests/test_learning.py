@@ -391,5 +391,29 @@ def test_estimates_do_not_depend_on_which_frontiers_share_a_batch():
         for j in range(3):
             assert alone[j][0] == batch[j][i]
     # The copy is float64 and independent of later changes to the wrapped net.
-    assert next(estimator._net64.parameters()).dtype == torch.float64
+    assert next(estimator._run.parameters()).dtype == torch.float64
     assert next(estimator.net.parameters()).dtype == torch.float32
+
+
+def test_float32_estimates_are_close_to_float64_and_bad_precision_is_refused():
+    # The fast precision runs the trained net itself; it agrees with the float64 copy to
+    # float32 accuracy (a logit within 1e-3 makes P_S agree to 2.5e-4).
+    wide = SubgoalEstimator.load("office")
+    fast = SubgoalEstimator.load("office", precision="float32")
+    assert next(fast._run.parameters()).dtype == torch.float32
+    height, width = wide.net.config.image_shape
+    rng = np.random.default_rng(5)
+    images = rng.integers(0, 256, size=(5, 2 * height, 2 * width, 3), dtype=np.uint8)
+    positions = (rng.normal(size=(5, 4)) * 20).astype(np.float32)
+    for a, b, tol in zip(
+        wide.estimate(images, positions),
+        fast.estimate(images, positions),
+        (3e-4, 5e-2, 5e-2),
+        strict=True,
+    ):
+        assert a.dtype == b.dtype == np.float64
+        np.testing.assert_allclose(a, b, atol=tol, rtol=1e-4)
+    with pytest.raises(ValueError, match="precision must be one of"):
+        SubgoalEstimator.load("office", precision="half")
+    with pytest.raises(ValueError, match="precision must be one of"):
+        SubgoalEstimator(wide.net, precision="bfloat16")

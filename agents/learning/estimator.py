@@ -8,6 +8,8 @@ gradients. Inference runs in float64 on a copy of the network and the outputs ar
 on the CPU's vector instructions nor on which frontiers share a batch: in float32 the costs
 moved by up to 2e-3 cells between a batch and single images, and by 7e-4 cells between
 AVX2 and SSE4.1 kernels, enough to flip a near-tie; in float64 both stay below 1e-11.
+``precision="float32"`` runs the network as trained instead: faster, but its decisions may
+differ from machine to machine (the golden record and the leaderboard use float64).
 :func:`images_to_tensor` is the one conversion from stored images to network input, used
 by training and planning alike.
 
@@ -32,6 +34,7 @@ from agents.learning.model import SubgoalNet
 __all__ = [
     "COST_DECIMALS",
     "LOGIT_DECIMALS",
+    "PRECISIONS",
     "WEIGHTS_DIR",
     "SubgoalEstimator",
     "images_to_tensor",
@@ -44,6 +47,9 @@ WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 #: Decimals kept of the ``P_S`` logit and of the costs [cells] (float64 noise: ~1e-12).
 LOGIT_DECIMALS = 8
 COST_DECIMALS = 6
+
+#: Inference precisions of :class:`SubgoalEstimator`.
+PRECISIONS = ("float64", "float32")
 
 
 def shipped_weights(world: str) -> Path:
@@ -91,29 +97,47 @@ class SubgoalEstimator:
         threads: torch threads used during :meth:`estimate` (restored afterwards);
             ``None`` keeps torch's setting. One thread is fastest for the few subgoals of
             a step, and does not oversubscribe the cores when episodes run in parallel.
+        precision: ``"float64"`` (default): a float64 copy of ``net`` made here, whose
+            rounded outputs are the same on every CPU (changing ``net`` afterwards does
+            not change the estimates); ``"float32"``: ``net`` itself, faster
+            (``benchmarks/results/planner_step.md``) but not bit-reproducible across CPUs
+            or batch compositions.
 
-    The estimator runs a float64 copy of ``net`` made here; changing ``net`` afterwards
-    does not change the estimates.
+    Raises:
+        ValueError: ``precision`` is not one of :data:`PRECISIONS`.
     """
 
-    def __init__(self, net: SubgoalNet, world: str | None = None, threads: int | None = 1) -> None:
+    def __init__(
+        self,
+        net: SubgoalNet,
+        world: str | None = None,
+        threads: int | None = 1,
+        precision: str = "float64",
+    ) -> None:
         """Wrap ``net``."""
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         self.net = net.eval()
-        self._net64 = copy.deepcopy(self.net).double().eval()
+        self.precision = precision
+        self._dtype = torch.float64 if precision == "float64" else torch.float32
+        self._run = copy.deepcopy(self.net).double().eval() if precision == "float64" else self.net
         self.world = world
         self.threads = threads
 
     @classmethod
-    def load(cls, source: str | os.PathLike[str]) -> SubgoalEstimator:
+    def load(cls, source: str | os.PathLike[str], precision: str = "float64") -> SubgoalEstimator:
         """Load ``"office"``/``"maze"`` (the shipped weights) or a checkpoint path.
 
         Raises:
             FileNotFoundError: no such checkpoint.
             agents.learning.checkpoint.CheckpointError: the file is unusable.
+            ValueError: ``precision`` is not one of :data:`PRECISIONS`.
         """
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
         path = shipped_weights(str(source)) if str(source) in ("office", "maze") else Path(source)
         net, info = load_checkpoint(path)
-        return cls(net, info.get("world"))
+        return cls(net, info.get("world"), precision=precision)
 
     def estimate(
         self, images: np.ndarray, positions: np.ndarray
@@ -131,14 +155,15 @@ class SubgoalEstimator:
         if k == 0:
             empty = np.zeros(0)
             return empty, empty.copy(), empty.copy()
-        x = images_to_tensor(images, self.net.config.image_shape).double()
-        p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1).double()
+        x = images_to_tensor(images, self.net.config.image_shape).to(self._dtype)
+        p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1)
+        p = p.to(self._dtype)
         previous = torch.get_num_threads()
         if self.threads is not None and self.threads != previous:
             torch.set_num_threads(self.threads)
         try:
             with torch.inference_mode():
-                out = self._net64(x, p).numpy()
+                out = self._run(x, p).numpy().astype(np.float64)
         finally:
             if torch.get_num_threads() != previous:
                 torch.set_num_threads(previous)
