@@ -57,15 +57,15 @@ def lsp_instances(draw, max_subgoals: int, max_robots: int = 3, unreachable: boo
     ``between`` may be asymmetric (``[a, b]`` is from ``a`` to ``b``) and hold ``inf``;
     ``robots`` may hold ``inf``; the diagonal of ``between`` is 0.
     """
-    m = draw(st.integers(1, max_subgoals), label="m")
-    n = draw(st.integers(1, max_robots), label="n")
+    m = draw(st.integers(1, max_subgoals))
+    n = draw(st.integers(1, max_robots))
     maybe_inf = st.one_of(DISTANCE, st.just(INF)) if unreachable else DISTANCE
-    prob = draw(st.lists(PROB, min_size=m, max_size=m), label="P_S")
-    success = draw(st.lists(DISTANCE, min_size=m, max_size=m), label="R_S")
-    explore = draw(st.lists(DISTANCE, min_size=m, max_size=m), label="R_E")
-    goal = np.array(draw(st.lists(DISTANCE, min_size=m, max_size=m), label="d_goal"))
+    prob = draw(st.lists(PROB, min_size=m, max_size=m))
+    success = draw(st.lists(DISTANCE, min_size=m, max_size=m))
+    explore = draw(st.lists(DISTANCE, min_size=m, max_size=m))
+    goal = np.array(draw(st.lists(DISTANCE, min_size=m, max_size=m)))
     between = np.zeros((m, m))
-    symmetric = draw(st.booleans(), label="symmetric")
+    symmetric = draw(st.booleans())
     for a, b in itertools.permutations(range(m), 2):
         if symmetric and a > b:
             between[a, b] = between[b, a]
@@ -74,7 +74,6 @@ def lsp_instances(draw, max_subgoals: int, max_robots: int = 3, unreachable: boo
     robots = np.array(
         draw(
             st.lists(st.lists(maybe_inf, min_size=m, max_size=m), min_size=n, max_size=n),
-            label="robot_to_frontier",
         )
     )
     cutoff = draw(st.one_of(st.sampled_from([lsp.DEFAULT_PROB_CUTOFF, 0.0, 0.3]), PROB))
@@ -185,19 +184,19 @@ DELTA = 1e-6
 @st.composite
 def tiny_instances(draw):
     """A finite MR-LSP instance whose only decision is the root's (``FORCED`` sizes)."""
-    n, m = draw(st.sampled_from(FORCED), label="(n, m)")
-    prob = draw(st.lists(PROB, min_size=m, max_size=m), label="P_S")
+    n, m = draw(st.sampled_from(FORCED))
+    prob = draw(st.lists(PROB, min_size=m, max_size=m))
     small = st.one_of(st.integers(0, 20).map(float), st.floats(0.0, 60.0))
-    success = draw(st.lists(small, min_size=m, max_size=m), label="R_S")
-    explore = draw(st.lists(small, min_size=m, max_size=m), label="R_E")
-    goal = np.array(draw(st.lists(small, min_size=m, max_size=m), label="d_goal"))
+    success = draw(st.lists(small, min_size=m, max_size=m))
+    explore = draw(st.lists(small, min_size=m, max_size=m))
+    goal = np.array(draw(st.lists(small, min_size=m, max_size=m)))
     between = np.zeros((m, m))
     for a, b in itertools.permutations(range(m), 2):
         between[a, b] = draw(small)
     robots = np.array(
         draw(st.lists(st.lists(small, min_size=m, max_size=m), min_size=n, max_size=n))
     )
-    seed = draw(st.integers(0, 2**64 - 1), label="seed")
+    seed = draw(st.integers(0, 2**64 - 1))
     return SubgoalProps(prob, success, explore), goal, between, robots, seed
 
 
