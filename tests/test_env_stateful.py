@@ -30,7 +30,7 @@ the env card (``mrlsp_env.envs.card``):
   robot to the goal and 0 at success;
 * every observation is in its observation space and ``env.state()`` in ``env.state_space``.
 
-The default run is short (:data:`FAST`, about 25 programs of 30 steps); ``-m slow`` runs a
+The default run is short (:data:`FAST`, about 15 programs of 30 steps); ``-m slow`` runs a
 longer one (:data:`LONG`). Both are derandomized and use no example database, so they
 cannot flake. A coverage count checks that the runs reached every kind of episode end.
 """
@@ -60,7 +60,7 @@ from tests.test_env import greedy_actions
 
 settings.register_profile(
     "env-stateful-fast",
-    max_examples=25,
+    max_examples=15,
     stateful_step_count=30,
     deadline=None,
     derandomize=True,

@@ -52,6 +52,7 @@ def test_subgoal_properties_example(tmp_path):
     assert out.stat().st_size > 10_000
 
 
+@pytest.mark.slow  # a whole MR-LSP episode's video; tests/test_runner.py's test_video stays default
 def test_mrlsp_video_example(tmp_path):
     out = tmp_path / "mrlsp.gif"
     result = subprocess.run(

@@ -24,7 +24,12 @@ SMALL = OfficeConfig.small()
 FULL = OfficeConfig()
 SMALL_SEEDS = range(100)
 FULL_SEEDS = range(1000, 1010)
-CASES = [("small", s) for s in SMALL_SEEDS] + [("full", s) for s in FULL_SEEDS]
+#: Small seeds checked in the default tier; the rest of SMALL_SEEDS run with ``-m slow``.
+DEFAULT_SMALL_SEEDS = 30
+CASES = [
+    ("small", s) if s < DEFAULT_SMALL_SEEDS else pytest.param("small", s, marks=pytest.mark.slow)
+    for s in SMALL_SEEDS
+] + [("full", s) for s in FULL_SEEDS]
 CONFIGS = {"small": SMALL, "full": FULL}
 
 OFFICE_CLASSES = {

@@ -153,7 +153,7 @@ def test_policy_file_round_trip_and_refusals(tmp_path):
         SubgoalConfig(top_k=0)
 
 
-@pytest.mark.parametrize("world", ["office", "maze"])
+@pytest.mark.parametrize("world", ["office", pytest.param("maze", marks=pytest.mark.slow)])
 def test_train_then_play_as_a_planner(tmp_path, world):
     """A tiny training run writes a policy that rl_subgoal plays to the goal's end,
     deterministically, through the benchmark registry."""

@@ -230,6 +230,7 @@ def test_resume_after_sigkill(tmp_path):
     assert untimed(rs) == untimed(records(full))
 
 
+@pytest.mark.slow  # a subprocess run, interrupted and resumed; the power-cut test stays default
 def test_sigint_stops_cleanly_and_resumes(tmp_path):
     interrupt_and_resume(tmp_path, "local")
 

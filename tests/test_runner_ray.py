@@ -53,6 +53,7 @@ def test_ray_instance_started_and_stopped_by_the_backend():
     assert not ray.is_initialized()
 
 
+@pytest.mark.slow  # the backend test below maps over the same instance in the default tier
 def test_map_unordered_on_ray_yields_every_result(ray_instance):
     got = list(backends.map_unordered(_square, list(range(7)), backend="ray"))
     assert sorted(got) == [x * x for x in range(7)]
@@ -74,6 +75,7 @@ def test_ray_backend_gives_the_local_results(ray_instance, tmp_path):
     assert (remote / "results.jsonl").read_text() == before
 
 
+@pytest.mark.slow  # generation on Ray; the runner's Ray backend test stays default
 def test_generate_on_ray_writes_the_local_shards(ray_instance, tmp_path):
     from agents.learning import generate
 
