@@ -569,6 +569,7 @@ class LearnedRule:
             view.goal_cell,
             between_frontiers=True,
             robots_to_goal=False,
+            frontiers_to_goal=False,
         )
         to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
         between = np.asarray(dist.frontier_to_frontier, dtype=np.float64)

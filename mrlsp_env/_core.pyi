@@ -125,13 +125,15 @@ def subgoal_distances(
     frontier_cells: npt.NDArray[np.int64],
     goal_cell: tuple[int, int],
     between_frontiers: bool,
+    robots_to_goal: bool,
+    frontiers_to_goal: bool,
 ) -> tuple[
     npt.NDArray[np.float64],
-    npt.NDArray[np.float64],
     npt.NDArray[np.float64] | None,
-    npt.NDArray[np.float64],
+    npt.NDArray[np.float64] | None,
+    npt.NDArray[np.float64] | None,
 ]:
-    """Robot-frontier, frontier-goal, frontier-frontier (or None), robot-goal [cells]."""
+    """Robot-frontier, then frontier-goal, frontier-frontier, robot-goal or None [cells]."""
 
 def lsp_ordering_cost(
     order: npt.NDArray[np.int64],

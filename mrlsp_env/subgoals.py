@@ -79,7 +79,7 @@ class SubgoalDistances:
         robot_to_frontier: ``float64[n, m]``, robot -> frontier point through known
             free cells and frontier cells.
         frontier_to_goal: ``float64[m]``, goal -> frontier point through unknown cells
-            only.
+            only; ``None`` unless asked for.
         frontier_to_frontier: ``float64[m, m]``, symmetric with a zero diagonal, between
             frontier points through known free cells and frontier cells; ``None``
             unless asked for.
@@ -88,7 +88,7 @@ class SubgoalDistances:
     """
 
     robot_to_frontier: np.ndarray
-    frontier_to_goal: np.ndarray
+    frontier_to_goal: np.ndarray | None
     frontier_to_frontier: np.ndarray | None
     robot_to_goal: np.ndarray | None
 
@@ -213,6 +213,7 @@ def subgoal_distances(
     *,
     between_frontiers: bool = False,
     robots_to_goal: bool = True,
+    frontiers_to_goal: bool = True,
 ) -> SubgoalDistances:
     """Return every distance [cells] between robots, frontiers and the goal, in one call.
 
@@ -228,9 +229,9 @@ def subgoal_distances(
     - ``robot_to_goal[i]``: robot ``i`` -> the goal through every cell that is not known
       occupied (unknown space assumed free), unless ``robots_to_goal`` is False.
 
-    The work (``n + 2`` distance fields, one fewer without ``robots_to_goal``, plus
-    ``m - 1`` for ``frontier_to_frontier``) runs in Rust without the GIL; each search
-    stops once the distances it gives are final.
+    The work (``n + 2`` distance fields, one fewer without ``robots_to_goal`` and one
+    fewer without ``frontiers_to_goal``, plus ``m - 1`` for ``frontier_to_frontier``)
+    runs in Rust without the GIL; each search stops once the distances it gives are final.
 
     Args:
         known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
@@ -243,10 +244,15 @@ def subgoal_distances(
         robots_to_goal: Compute ``robot_to_goal`` (one field). The planners pass
             False: none of them reads it, and its search through all of the space not
             known occupied is a third of the call's time in a partly explored office.
+        frontiers_to_goal: Compute ``frontier_to_goal`` (one field, through the unknown
+            space, often the largest search of the call). The learned planners pass False
+            for the distances between the subgoals they keep, whose distances to the goal
+            they already have.
 
     Returns:
         The distances; ``frontier_to_frontier`` is None unless ``between_frontiers``,
-        ``robot_to_goal`` None unless ``robots_to_goal``.
+        ``robot_to_goal`` None unless ``robots_to_goal``, ``frontier_to_goal`` None
+        unless ``frontiers_to_goal``.
 
     Raises:
         TypeError: wrong dtypes, or ``frontiers`` holds something other than
@@ -270,7 +276,14 @@ def subgoal_distances(
     )
     robot_to_frontier, frontier_to_goal, frontier_to_frontier, robot_to_goal = (
         _core.subgoal_distances(
-            grid, robots, points, cells, goal, bool(between_frontiers), bool(robots_to_goal)
+            grid,
+            robots,
+            points,
+            cells,
+            goal,
+            bool(between_frontiers),
+            bool(robots_to_goal),
+            bool(frontiers_to_goal),
         )
     )
     return SubgoalDistances(

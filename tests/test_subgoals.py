@@ -114,6 +114,19 @@ def check_map(known, robots, goal, field=grid.distance_field) -> list[subgoals.F
     np.testing.assert_array_equal(bare.robot_to_frontier, d.robot_to_frontier)
     np.testing.assert_array_equal(bare.frontier_to_goal, d.frontier_to_goal)
     np.testing.assert_array_equal(bare.frontier_to_frontier, d.frontier_to_frontier)
+    # As the learned planners call it for their kept subgoals: no goal search either.
+    between = subgoals.subgoal_distances(
+        known,
+        robots,
+        frontiers,
+        goal,
+        between_frontiers=True,
+        robots_to_goal=False,
+        frontiers_to_goal=False,
+    )
+    assert between.frontier_to_goal is None and between.robot_to_goal is None
+    np.testing.assert_array_equal(between.robot_to_frontier, d.robot_to_frontier)
+    np.testing.assert_array_equal(between.frontier_to_frontier, d.frontier_to_frontier)
     return frontiers
 
 

@@ -165,6 +165,9 @@ pub struct SubgoalQuery<'a> {
     pub between_frontiers: bool,
     /// Whether to compute the robot-to-goal distances (one more field).
     pub robots_to_goal: bool,
+    /// Whether to compute the goal-to-frontier distances (one field, through unknown
+    /// space: often the call's largest search).
+    pub frontiers_to_goal: bool,
 }
 
 /// Distances [cells] between robots, frontiers and the goal; `inf` where unreachable.
@@ -172,8 +175,9 @@ pub struct SubgoalQuery<'a> {
 pub struct SubgoalDistances {
     /// `[n, m]` row-major: robot -> frontier point through known free and frontier cells.
     pub robot_to_frontier: Vec<f64>,
-    /// `[m]`: goal -> frontier point through unknown cells only.
-    pub frontier_to_goal: Vec<f64>,
+    /// `[m]`: goal -> frontier point through unknown cells only; `None` unless asked
+    /// for.
+    pub frontier_to_goal: Option<Vec<f64>>,
     /// `[m, m]` row-major, symmetric with a zero diagonal: between frontier points
     /// through known free and frontier cells; `None` unless asked for.
     pub frontier_to_frontier: Option<Vec<f64>>,
@@ -333,7 +337,11 @@ pub fn subgoal_distances(
     for &(row, col) in query.frontier_cells {
         known_space[shape.index(row, col)] = 1;
     }
-    let unknown: Vec<u8> = known.iter().map(|&v| u8::from(v == UNKNOWN)).collect();
+    let unknown: Vec<u8> = if query.frontiers_to_goal {
+        known.iter().map(|&v| u8::from(v == UNKNOWN)).collect()
+    } else {
+        Vec::new()
+    };
     let optimistic: Vec<u8> = if query.robots_to_goal && !query.robots.is_empty() {
         known.iter().map(|&v| u8::from(v != OCCUPIED)).collect()
     } else {
@@ -343,12 +351,15 @@ pub fn subgoal_distances(
     let (n, m) = (query.robots.len(), points.len());
 
     let mut jobs = Vec::new();
-    if m > 0 {
+    let to_goal = m > 0 && query.frontiers_to_goal;
+    if to_goal {
         jobs.push(Job {
             mask: &unknown,
             source: query.goal,
             readout: Readout::At(points),
         });
+    }
+    if m > 0 {
         for &robot in query.robots {
             jobs.push(Job {
                 mask: &known_space,
@@ -377,10 +388,13 @@ pub fn subgoal_distances(
     }
     let mut results = run_jobs(&jobs, shape, workspace)?.into_iter();
     let mut next = || results.next().unwrap_or_default();
-    let (frontier_to_goal, robot_to_frontier) = if m > 0 {
-        (next(), (0..n).flat_map(|_| next()).collect())
+    let frontier_to_goal = query
+        .frontiers_to_goal
+        .then(|| if to_goal { next() } else { Vec::new() });
+    let robot_to_frontier = if m > 0 {
+        (0..n).flat_map(|_| next()).collect()
     } else {
-        (Vec::new(), Vec::new())
+        Vec::new()
     };
     let robot_to_goal = query
         .robots_to_goal
@@ -454,6 +468,7 @@ mod tests {
             goal: (1, 5),
             between_frontiers: true,
             robots_to_goal: true,
+            frontiers_to_goal: true,
         };
         let d = subgoal_distances(&known, shape, &query, &mut SubgoalWorkspace::new()).unwrap();
         let diag_then_side = DIAGONAL_COST + 1.0;
@@ -474,8 +489,25 @@ mod tests {
             d
         );
         // From the goal (known free) into unknown space: one diagonal step plus one side.
-        assert_eq!(d.frontier_to_goal, vec![diag_then_side, diag_then_side]);
+        assert_eq!(
+            d.frontier_to_goal,
+            Some(vec![diag_then_side, diag_then_side])
+        );
         assert_eq!(d.frontier_to_frontier, Some(vec![0.0, 2.0, 2.0, 0.0]));
+        // Without the goal-to-frontier field, the other distances are unchanged.
+        let no_goal = SubgoalQuery {
+            frontiers_to_goal: false,
+            ..query
+        };
+        let g = subgoal_distances(&known, shape, &no_goal, &mut SubgoalWorkspace::new()).unwrap();
+        assert_eq!(g.frontier_to_goal, None);
+        assert_eq!(
+            SubgoalDistances {
+                frontier_to_goal: d.frontier_to_goal.clone(),
+                ..g
+            },
+            d
+        );
     }
 
     #[test]
@@ -505,6 +537,7 @@ mod tests {
             goal: (70, 60),
             between_frontiers: true,
             robots_to_goal: true,
+            frontiers_to_goal: true,
         };
         let d = subgoal_distances(&known, shape, &query, &mut SubgoalWorkspace::new()).unwrap();
         let mut known_space: Vec<u8> = known.iter().map(|&v| u8::from(v == FREE)).collect();
@@ -532,6 +565,7 @@ mod tests {
             goal: (39, 29),
             between_frontiers: true,
             robots_to_goal: true,
+            frontiers_to_goal: true,
         };
         let once =
             subgoal_distances(small_known, small, &query, &mut SubgoalWorkspace::new()).unwrap();
@@ -559,6 +593,7 @@ mod tests {
             goal,
             between_frontiers: false,
             robots_to_goal: true,
+            frontiers_to_goal: true,
         };
         assert!(matches!(
             subgoal_distances(&known, shape, &query(&[(1, 0)], (0, 0)), &mut ws),

@@ -62,10 +62,19 @@ pub(crate) fn extract_frontiers<'py>(
     ))
 }
 
+/// The arrays `subgoal_distances` returns: robot_to_frontier, then the optional
+/// frontier_to_goal, frontier_to_frontier and robot_to_goal.
+type Distances<'py> = (
+    &'py PyAny,
+    Option<&'py PyAny>,
+    Option<&'py PyAny>,
+    Option<&'py PyAny>,
+);
+
 /// subgoal_distances(known, robot_cells, frontier_points, frontier_cells, goal_cell,
-/// between_frontiers, robots_to_goal) -> (float64[n, m] robot_to_frontier,
-/// float64[m] frontier_to_goal, float64[m, m] frontier_to_frontier or None,
-/// float64[n] robot_to_goal or None).
+/// between_frontiers, robots_to_goal, frontiers_to_goal) -> (float64[n, m]
+/// robot_to_frontier, float64[m] frontier_to_goal or None, float64[m, m]
+/// frontier_to_frontier or None, float64[n] robot_to_goal or None).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)] // one per argument of the Python call
 pub(crate) fn subgoal_distances<'py>(
@@ -77,12 +86,8 @@ pub(crate) fn subgoal_distances<'py>(
     goal_cell: (i64, i64),
     between_frontiers: bool,
     robots_to_goal: bool,
-) -> PyResult<(
-    &'py PyAny,
-    &'py PyAny,
-    Option<&'py PyAny>,
-    Option<&'py PyAny>,
-)> {
+    frontiers_to_goal: bool,
+) -> PyResult<Distances<'py>> {
     let grid = read_array::<i8>(py, "known", known, "int8", 2)?;
     let robots = read_cells(py, "robot_cells", robot_cells)?;
     let points = read_cells(py, "frontier_points", frontier_points)?;
@@ -101,6 +106,7 @@ pub(crate) fn subgoal_distances<'py>(
         goal: (goal_row, goal_col),
         between_frontiers,
         robots_to_goal,
+        frontiers_to_goal,
     };
     let d = run(py, || {
         SUBGOAL_WORKSPACE
@@ -111,13 +117,17 @@ pub(crate) fn subgoal_distances<'py>(
         .frontier_to_frontier
         .map(|f| new_array(py, &f, &[m, m], "float64"))
         .transpose()?;
+    let frontier_to_goal = d
+        .frontier_to_goal
+        .map(|g| new_array(py, &g, &[m], "float64"))
+        .transpose()?;
     let to_goal = d
         .robot_to_goal
         .map(|g| new_array(py, &g, &[n], "float64"))
         .transpose()?;
     Ok((
         new_array(py, &d.robot_to_frontier, &[n, m], "float64")?,
-        new_array(py, &d.frontier_to_goal, &[m], "float64")?,
+        frontier_to_goal,
         between,
         to_goal,
     ))
