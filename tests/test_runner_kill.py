@@ -136,7 +136,9 @@ def kill_and_resume(tmp_path: Path, uninterrupted: Path, kills: int, seed: int) 
         keys = [record_key(r) for r in whole_records(results)]
         assert len(keys) == len(set(keys)), "an episode was recorded twice"
         assert before <= set(keys), "a finished episode was lost"
-        if rng.random() < 0.25:  # a power cut in the middle of an append
+        # A power cut in the middle of an append; a run killed during its start-up (on a
+        # busy machine) has no records file to append to yet.
+        if rng.random() < 0.25 and results.exists():
             line = reference[int(rng.integers(len(reference)))]
             with open(results, "a") as f:
                 f.write(line[: int(rng.integers(1, len(line)))])
