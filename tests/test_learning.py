@@ -183,6 +183,39 @@ def test_net_shapes_and_loss_terms():
         model.NetConfig.from_dict({"colour": 3})
 
 
+def test_stride_two_stem_reads_the_stored_images_and_matches_area_averaging():
+    # Hand-worked equivalence: a stride-1 first convolution that only uses its centre tap
+    # on the area-averaged image equals a 4 x 4, stride-2 stem whose centre 2 x 2 taps hold
+    # a quarter of that weight each, on the full image. All other layers are shared.
+    from agents.learning.train import _net_config
+
+    small = model.NetConfig()
+    big = _net_config(small, 2)
+    assert big.image_shape == (32, 128) and big.stem_stride == 2 and big.pools == small.pools
+    torch.manual_seed(0)
+    net1, net2 = model.SubgoalNet(small).eval(), model.SubgoalNet(big).eval()
+    state = net1.state_dict()
+    centre = state["early.0.0.weight"][:, :, 1, 1].clone()
+    state["early.0.0.weight"].zero_()
+    state["early.0.0.weight"][:, :, 1, 1] = centre
+    stem = torch.zeros(net2.state_dict()["early.0.0.weight"].shape)
+    stem[:, :, 1:3, 1:3] = centre[:, :, None, None] / 4.0
+    net1.load_state_dict(state)
+    net2.load_state_dict({**state, "early.0.0.weight": stem})
+    rng = np.random.default_rng(1)
+    images = rng.integers(0, 256, size=(3, 32, 128, 3), dtype=np.uint8)
+    positions = torch.rand(3, 4)
+    with torch.no_grad():
+        out1 = net1(images_to_tensor(images, small.image_shape), positions)
+        out2 = net2(images_to_tensor(images, big.image_shape), positions)
+    np.testing.assert_allclose(out2.numpy(), out1.numpy(), rtol=1e-4, atol=1e-3)
+    assert model.NetConfig.from_dict(big.to_dict()) == big
+    with pytest.raises(ValueError, match="stem_stride"):
+        model.NetConfig(stem_stride=3)
+    with pytest.raises(ValueError, match="divisible"):
+        model.NetConfig(image_shape=(32, 130), stem_stride=2)
+
+
 def _saved(tmp_path, config: model.NetConfig | None = None):
     torch.manual_seed(0)
     net = model.SubgoalNet(config or model.NetConfig(late_channels=(8, 8, 8), hidden=(8,)))

@@ -12,6 +12,9 @@ defaults here take a 16 x 64 image (area-averaged from the 128 x 512 panorama: o
 CPU cores a 32 x 128 input trained 3-4x slower per sample), 2 blocks of one 3 x 3
 convolution, the injection, 3 blocks of two (2 + 6 convolutions; 2 x 2 max pooling after
 each block until the feature map is 2 rows tall), and 4 fully connected layers.
+With ``stem_stride=2`` the network takes the stored 32 x 128 image itself: its first
+convolution (4 x 4, stride 2) learns the down-sampling that area averaging does
+otherwise, at the cost of the 16 x 64 network's first layer (the rest is unchanged).
 :class:`NetConfig` records the choice and travels with every checkpoint.
 """
 
@@ -42,6 +45,9 @@ class NetConfig:
         position_features: Numbers of position inputs (subgoal x, y, goal x, y).
         early_convs: Convolutions per early block.
         late_convs: Convolutions per late block.
+        stem_stride: Stride of the first convolution (1: a 3 x 3 convolution like the
+            others; 2: a 4 x 4 convolution of stride 2, which halves the image before
+            the first pooling). ``image_shape`` is the input size either way.
     """
 
     image_shape: tuple[int, int] = (16, 64)
@@ -51,15 +57,18 @@ class NetConfig:
     position_features: int = 4
     early_convs: int = 1
     late_convs: int = 2
+    stem_stride: int = 1
 
     def __post_init__(self) -> None:
         """Check the fields and that pooling leaves at least one pixel."""
+        if self.stem_stride not in (1, 2):
+            raise ValueError(f"stem_stride must be 1 or 2, got {self.stem_stride!r}")
         height, width = self.image_shape
-        pools = self.pools
-        if height % (2**pools) or width % (2**pools) or min(height, width) < 2:
+        factor = self.stem_stride * 2**self.pools
+        if height % factor or width % factor or min(height, width) < 2 * self.stem_stride:
             raise ValueError(
-                f"image_shape {self.image_shape} must be divisible by 2**{pools} "
-                f"(the 2 x 2 poolings that leave a feature map of height 2)"
+                f"image_shape {self.image_shape} must be divisible by {factor} (stem stride "
+                f"{self.stem_stride} and the 2 x 2 poolings that leave a feature map of height 2)"
             )
         for name in ("early_channels", "late_channels", "hidden"):
             values = tuple(int(v) for v in getattr(self, name))
@@ -72,7 +81,7 @@ class NetConfig:
     def pools(self) -> int:
         """2 x 2 poolings: one after each block while the feature map is taller than 2."""
         blocks = len(self.early_channels) + len(self.late_channels)
-        height, pools = int(self.image_shape[0]), 0
+        height, pools = int(self.image_shape[0]) // self.stem_stride, 0
         while pools < blocks and height > 2 and height % 2 == 0:
             height //= 2
             pools += 1
@@ -92,11 +101,16 @@ class NetConfig:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
 
-def _block(cin: int, cout: int, convs: int, pool: bool) -> nn.Sequential:
+def _block(cin: int, cout: int, convs: int, pool: bool, stride: int = 1) -> nn.Sequential:
     layers: list[nn.Module] = []
     for k in range(convs):
+        conv = (
+            nn.Conv2d(cin, cout, 4, stride=2, padding=1, bias=False)
+            if k == 0 and stride == 2
+            else nn.Conv2d(cin if k == 0 else cout, cout, 3, padding=1, bias=False)
+        )
         layers += [
-            nn.Conv2d(cin if k == 0 else cout, cout, 3, padding=1, bias=False),
+            conv,
             nn.BatchNorm2d(cout),
             nn.ReLU(inplace=True),
         ]
@@ -126,7 +140,8 @@ class SubgoalNet(nn.Module):
         pools = cfg.pools
         early, cin = [], 3
         for k, cout in enumerate(cfg.early_channels):
-            early.append(_block(cin, cout, cfg.early_convs, k < pools))
+            stride = cfg.stem_stride if k == 0 else 1
+            early.append(_block(cin, cout, cfg.early_convs, k < pools, stride))
             cin = cout
         self.early = nn.Sequential(*early)
         late, cin = [], cin + cfg.position_features
@@ -134,7 +149,8 @@ class SubgoalNet(nn.Module):
             late.append(_block(cin, cout, cfg.late_convs, k < pools))
             cin = cout
         self.late = nn.Sequential(*late)
-        flat = cin * (cfg.image_shape[0] >> pools) * (cfg.image_shape[1] >> pools)
+        shrink = pools + (cfg.stem_stride == 2)
+        flat = cin * (cfg.image_shape[0] >> shrink) * (cfg.image_shape[1] >> shrink)
         head: list[nn.Module] = []
         for width in cfg.hidden:
             head += [nn.Linear(flat, width), nn.ReLU(inplace=True)]

@@ -17,6 +17,7 @@ Example:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import math
@@ -384,6 +385,15 @@ def _data_metadata(
     }
 
 
+def _net_config(base: NetConfig, stem_stride: int) -> NetConfig:
+    """``base`` with ``stem_stride``, its input enlarged by the same factor."""
+    if stem_stride == base.stem_stride:
+        return base
+    scale = stem_stride / base.stem_stride
+    height, width = (int(v * scale) for v in base.image_shape)
+    return dataclasses.replace(base, image_shape=(height, width), stem_stride=stem_stride)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(
@@ -405,6 +415,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=defaults.seed)
     parser.add_argument("--threads", type=int, default=defaults.threads)
     parser.add_argument("--max-samples", type=int, default=0, help="cap on training samples")
+    parser.add_argument(
+        "--stem-stride",
+        type=int,
+        choices=(1, 2),
+        default=defaults.net.stem_stride,
+        help="2: the network takes the stored 32 x 128 images through a stride-2 first "
+        "convolution (default 1: 16 x 64 area-averaged images)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -417,6 +435,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             seed=args.seed,
             threads=args.threads,
             max_samples=args.max_samples,
+            net=_net_config(defaults.net, args.stem_stride),
         )
         metadata = train(args.data, args.out, settings, not args.no_progress)
     except (ValueError, FileNotFoundError) as err:
