@@ -95,6 +95,33 @@ REFERENCE: dict[str, dict[str, Any]] = {
 }
 """Figures of the reference generators (issue 14's table), quoted with their provenance."""
 
+REFERENCE_BLOCKS_SOURCE = (
+    "RAIL-group/RAIL-group-software (commit 458ef87), office2.py through"
+    " environments.generate.map_and_poses(map_type='office2'), with inflation_radius_m 0.4"
+    " (the default of lsp.utils.command_line.get_parser, which the reference's experiment"
+    " scripts use), run outside this project on seeds 1000-1499 and 2000-2099 (600 maps,"
+    " none failed); paths measured as here, the midpoint by this project's rule."
+    " On 2000-2099 it gives 149 +- 5.1 cells, the quoted 150 +- 5"
+)
+REFERENCE_BLOCKS: dict[str, dict[tuple[int, int], dict[str, float]]] = {
+    "office": {
+        (1000, 1099): {"free_fraction": 0.302, "midpoint_goal_path_cells": 142.0},
+        (1100, 1199): {"free_fraction": 0.295, "midpoint_goal_path_cells": 145.3},
+        (1200, 1299): {"free_fraction": 0.299, "midpoint_goal_path_cells": 138.1},
+        (1300, 1399): {"free_fraction": 0.302, "midpoint_goal_path_cells": 145.5},
+        (1400, 1499): {"free_fraction": 0.294, "midpoint_goal_path_cells": 144.9},
+        (1000, 1499): {
+            "maps": 500,
+            "free_fraction": 0.298,
+            "midpoint_goal_path_cells": 143.1,
+            "midpoint_goal_path_cells_se": 2.4,
+        },
+    },
+}
+"""The reference generator's own 100-map block means (its maps, not ours), quoted with
+their provenance: how far one block's mean strays there. Its 1000-1499 mean sits below the
+band 145-155 that issue 14 sets for our test block."""
+
 _ORDER = {
     "office": (
         "free_fraction",
@@ -290,6 +317,34 @@ def _fmt(value: float) -> str:
     return f"{value:.3f}" if abs(value) < 1 else f"{value:.2f}"
 
 
+def _reference_blocks(kind: str) -> list[str]:
+    """Markdown lines of :data:`REFERENCE_BLOCKS` for ``kind`` (none if there are none)."""
+    blocks = REFERENCE_BLOCKS.get(kind)
+    if not blocks:
+        return []
+    names = [n for n in BLOCK_STATS if n in next(iter(blocks.values()))]
+    lines = [
+        "",
+        "The reference generator's own blocks (its maps, quoted):",
+        "",
+        "| seeds | " + " | ".join(names) + " |",
+        "|---" + "|---:" * len(names) + "|",
+    ]
+    for (first, last), figures in blocks.items():
+        cells = []
+        for n in names:
+            cell = _fmt(figures[n])
+            if f"{n}_se" in figures:
+                cell += f" +- {_fmt(figures[f'{n}_se'])}"
+            cells.append(cell)
+        label = f"{first}-{last}"
+        if "maps" in figures:
+            label = f"all {figures['maps']} maps, {label} (mean +- SE)"
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", f"Reference blocks: {REFERENCE_BLOCKS_SOURCE}."]
+    return lines
+
+
 def _markdown(result: dict[str, Any]) -> str:
     lines = [
         "# Generated worlds, measured",
@@ -351,6 +406,7 @@ def _markdown(result: dict[str, Any]) -> str:
                 f"{_fmt(pooled[n]['mean'])} +- {_fmt(pooled[n]['se'])}" for n in names
             )
             lines.append(f"| all {pooled['maps']} maps (mean +- SE) | {cells} |")
+            lines += _reference_blocks(kind)
     lines += [
         "",
         "The paper's known-map maze mean (130.55 cells) cannot come from maps like these: the"
@@ -393,6 +449,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "reference": {
             kind: {"source": REFERENCE_SOURCE.format(generator=ref["generator"]), **ref}
             for kind, ref in REFERENCE.items()
+        },
+        "reference_blocks": {
+            "source": REFERENCE_BLOCKS_SOURCE,
+            **{
+                kind: [{"seeds": list(k), **v} for k, v in blocks.items()]
+                for kind, blocks in REFERENCE_BLOCKS.items()
+            },
         },
         "worlds": {kind: measure_worlds(kind, args.seeds) for kind in args.worlds},
     }
