@@ -149,8 +149,8 @@ class SubgoalNet(nn.Module):
             late.append(_block(cin, cout, cfg.late_convs, k < pools))
             cin = cout
         self.late = nn.Sequential(*late)
-        shrink = pools + (cfg.stem_stride == 2)
-        flat = cin * (cfg.image_shape[0] >> shrink) * (cfg.image_shape[1] >> shrink)
+        height, width = (v // cfg.stem_stride >> pools for v in cfg.image_shape)
+        flat = cin * height * width
         head: list[nn.Module] = []
         for width in cfg.hidden:
             head += [nn.Linear(flat, width), nn.ReLU(inplace=True)]

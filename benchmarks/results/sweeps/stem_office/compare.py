@@ -9,11 +9,13 @@ episodes, commit 5021b04). Counts every episode. Writes ``compare.md`` beside th
 Run from the repository root: ``python benchmarks/results/sweeps/stem_office/compare.py``.
 """
 
-import json
 import statistics as st
 from pathlib import Path
 
 from scipy import stats
+
+from benchmarks.records import load_results
+from mrlsp_env.io import atomic_write_text
 
 HERE = Path(__file__).resolve().parent
 BASE = HERE.parents[1] / "leaderboard_validation" / "results.jsonl"
@@ -29,12 +31,11 @@ CASES = (("lsa_lsp", 1), ("lsa_lsp", 2), ("lsa_lsp", 3), ("mrlsp", 2), ("mrlsp",
 
 
 def _records(path: Path) -> dict:
-    out = {}
-    for line in path.read_text().splitlines():
-        r = json.loads(line)
-        if r["world"] == "office":
-            out[(r["planner"], r["robots"], r["seed"])] = r
-    return out
+    return {
+        (r["planner"], r["robots"], r["seed"]): r
+        for r in load_results(path)
+        if r["world"] == "office"
+    }
 
 
 def main() -> None:
@@ -112,7 +113,7 @@ def main() -> None:
             opt = st.mean(optimistic[(k, s)] for s in seeds)
             cells.append(f"{100 * (1 - m / min(lsa, opt)):.1f}%")
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
-    (HERE / "compare.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(HERE / "compare.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
