@@ -3,19 +3,19 @@
 LSA-LSP (:mod:`agents.lsa_lsp`) and MR-LSP (:mod:`agents.mrlsp`) are each a
 :class:`~agents.frontier_agent.FrontierAgent` whose assignment rule is a
 :class:`LearnedRule`: it holds the estimator of subgoal properties (through
-:class:`SubgoalPropertyCache`), makes the step's LSP search (:class:`LSPStep`) and keeps
-the commitment, lineage and watchdog state (:mod:`agents.commitment`). The planners
-differ only in the *choice* the rule is built with: :class:`LSPChoice` (linear sum
-assignment on the LSP costs; LSP with one robot) or :class:`agents.mrlsp.MRLSPChoice`
-(PO-UCT over joint assignments). The rules themselves are described in
-:mod:`agents.lsa_lsp`.
+:class:`~agents.property_cache.SubgoalPropertyCache`), makes the step's LSP search
+(:class:`LSPStep`) and keeps the commitment, lineage and watchdog state
+(:mod:`agents.commitment`). The planners differ only in the *choice* the rule is built
+with: :class:`LSPChoice` (linear sum assignment on the LSP costs; LSP with one robot) or
+:class:`agents.mrlsp.MRLSPChoice` (PO-UCT over joint assignments). The rules themselves
+are described in :mod:`agents.lsa_lsp`.
 """
 
 from __future__ import annotations
 
 import inspect
 import os
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,8 +34,8 @@ from agents.commitment import (
     lsp_choice,
 )
 from agents.frontier_agent import AssignmentProblem
-from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
 from agents.lsp import SubgoalProps, lsp_costs, select_subgoals
+from agents.property_cache import SubgoalPropertyCache
 from agents.protocol import TaskInfo
 from mrlsp_env.checks import check_flag, check_int, check_number
 
@@ -71,146 +71,6 @@ def _estimator(source: str | os.PathLike[str]) -> Any:
     if key not in _ESTIMATORS:
         _ESTIMATORS[key] = SubgoalEstimator.load(source)
     return _ESTIMATORS[key]
-
-
-class SubgoalPropertyCache:
-    """``P_S``, ``R_S``, ``R_E`` of frontiers by id, evaluated once, batched per step.
-
-    Args:
-        estimator: A :class:`~agents.learning.estimator.SubgoalEstimator` (or anything with
-            its ``estimate(images, positions)``).
-        image_shape: ``(height, width)`` of the stored-resolution images fed to it.
-        reestimate_ratio: Evaluate a frontier again when the nearest robot is closer to it
-            than this fraction of its distance at the last evaluation (a nearer view);
-            ``None``: never (the reference evaluates each frontier once).
-        p_logit_bias: Added to the network's ``P_S`` logit (a recalibration; 0: none).
-        view_weight: Weight of a new view's estimate of a frontier that continues one
-            already evaluated (exactly one evaluated lineage parent, or a re-evaluation
-            from a nearer view) against the properties it continues: ``1`` keeps the new
-            estimate alone (the reference), ``0.5`` averages the two. Each estimate of a
-            subgoal is a noisy reading of the same quantities, so the weighted mean
-            carries the earlier views along the frontier's lineage.
-
-    Attributes:
-        evaluated: Frontier evaluations so far (re-evaluations included).
-        reestimated: Re-evaluations of unchanged frontiers from a nearer view.
-        inherited: Merged frontiers that took a parent's properties.
-        inference_s: Seconds spent in the network (and input preparation).
-        inference_steps: Steps that evaluated at least one frontier.
-    """
-
-    def __init__(
-        self,
-        estimator: Any,
-        image_shape: tuple[int, int] = IMAGE_SHAPE,
-        reestimate_ratio: float | None = None,
-        p_logit_bias: float = 0.0,
-        view_weight: float = 1.0,
-    ) -> None:
-        """Start empty."""
-        self.estimator = estimator
-        self.p_logit_bias = p_logit_bias
-        self.view_weight = float(view_weight)
-        self.image_shape = image_shape
-        self.reestimate_ratio = reestimate_ratio
-        self._props: dict[int, tuple[float, float, float]] = {}
-        #: Frontier id -> nearest robot's distance when it was last evaluated [cells].
-        self._seen_from: dict[int, float] = {}
-        self.evaluated = 0
-        self.reestimated = 0
-        self.inherited = 0
-        self.inference_s = 0.0
-        self.inference_steps = 0
-
-    def props(
-        self,
-        problem: AssignmentProblem,
-        parents: dict[int, tuple[tuple[int, float], ...]] | None = None,
-    ) -> SubgoalProps:
-        """Properties of ``problem.frontiers``, evaluating the new ones now.
-
-        Args:
-            problem: The step's candidates.
-            parents: Lineage of the new frontiers (:func:`agents.commitment.frontier_parents`);
-                a frontier with two or more evaluated parents (a merge) takes the
-                properties of the one with the highest ``P_S`` if that exceeds its own;
-                one with a single evaluated parent (a continuation) takes the
-                ``view_weight`` mean of its own estimate and the parent's.
-        """
-        frontiers = problem.frontiers
-        new = [k for k, f in enumerate(frontiers) if int(f.id) not in self._props]
-        # Only re-evaluation needs each frontier's nearest robot distance.
-        nearest = None
-        repeat: set[int] = set()
-        if self.reestimate_ratio is not None and frontiers:
-            nearest = problem.to_frontier.min(axis=0)
-            repeat = {
-                k
-                for k, f in enumerate(frontiers)
-                if int(f.id) in self._props
-                and nearest[k] < self.reestimate_ratio * self._seen_from[int(f.id)]
-            }
-            new = sorted([*new, *repeat])
-        if new:
-            started = time.perf_counter()
-            view = problem.view
-            closest = np.argmin(problem.to_frontier[:, new], axis=0)
-            images, positions, order = [], [], []
-            for robot in sorted({int(r) for r in closest}):
-                mine = [new[j] for j in np.flatnonzero(closest == robot)]
-                points = np.array([frontiers[k].point for k in mine], dtype=np.int64)
-                obs = problem.observations[view.agents[robot]]
-                if "panorama" not in obs:
-                    raise ValueError("LSA-LSP needs the panorama: make the env with camera=True")
-                img, pos = subgoal_inputs(
-                    obs["panorama"], view.positions[robot], points, view.goal_cell, self.image_shape
-                )
-                images.append(img)
-                positions.append(pos)
-                order.extend(mine)
-            prob, success, exploration = self.estimator.estimate(
-                np.concatenate(images), np.concatenate(positions)
-            )
-            if self.p_logit_bias:
-                with np.errstate(divide="ignore"):
-                    logit = np.log(prob) - np.log1p(-prob)
-                prob = 1.0 / (1.0 + np.exp(-(logit + self.p_logit_bias)))
-            for j, k in enumerate(order):
-                fid = int(frontiers[k].id)
-                own = (float(prob[j]), float(success[j]), float(exploration[j]))
-                if nearest is not None:
-                    self._seen_from[fid] = float(nearest[k])
-                if k in repeat:  # the same frontier, seen from nearer
-                    self._props[fid] = self._blend(own, self._props[fid])
-                    continue
-                known = [
-                    self._props[p] for p, _ in (parents or {}).get(fid, ()) if p in self._props
-                ]
-                if len(known) >= 2:
-                    best = max(known, key=lambda v: v[0])
-                    if best[0] > own[0]:
-                        own = best
-                        self.inherited += 1
-                elif known:
-                    own = self._blend(own, known[0])
-                self._props[fid] = own
-            self.evaluated += len(order)
-            self.reestimated += len(repeat)
-            self.inference_steps += 1
-            self.inference_s += time.perf_counter() - started
-        values = np.array([self._props[int(f.id)] for f in frontiers], dtype=np.float64)
-        values = values.reshape(len(frontiers), 3)
-        return SubgoalProps(values[:, 0], values[:, 1], values[:, 2])
-
-    def _blend(
-        self, own: tuple[float, float, float], before: tuple[float, float, float]
-    ) -> tuple[float, float, float]:
-        """``view_weight`` of a new estimate plus the rest of the one it continues."""
-        w = self.view_weight
-        if w == 1.0:
-            return own
-        p, s, e = (w * a + (1.0 - w) * b for a, b in zip(own, before, strict=True))
-        return (p, s, e)
 
 
 @dataclass(frozen=True)
@@ -285,6 +145,9 @@ class LearnedRule:
             cheaper plan.
         last_parents: ``{frontier id: parent ids}`` of the frontiers new in the last
             step (their lineage, :func:`agents.commitment.frontier_parents`).
+        property_source: ``(problem, props) -> props`` applied to each step's estimates
+            before the ``R_E`` floor; ``None`` (default): the estimates as they are
+            (:class:`agents.property_oracle.PropertyOracleAgent` sets it, a diagnostic).
     """
 
     needs_camera = True
@@ -340,6 +203,8 @@ class LearnedRule:
         self.p_logit_bias = float(p_logit_bias)
         self.view_weight = float(view_weight)
         self._estimator = estimator
+        self.property_source: Callable[[AssignmentProblem, SubgoalProps], SubgoalProps] | None
+        self.property_source = None
         self._cache: SubgoalPropertyCache | None = None
         self._commit = Commitments()
         self._watchdog: LimitCycleWatchdog | None = None
@@ -537,6 +402,8 @@ class LearnedRule:
 
         assert self._cache is not None
         props = self._cache.props(problem, self._parents)
+        if self.property_source is not None:
+            props = self.property_source(problem, props)
         props = SubgoalProps(
             props.prob_feasible,
             props.success_cost,

@@ -17,6 +17,7 @@ from agents.lsa_lsp import LSALSPAgent
 from agents.mrlsp import MRLSPAgent
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
+from agents.property_oracle import PropertyOracleAgent
 from agents.protocol import Agent
 from agents.rl.agent import RLAgent
 from agents.rl.subgoal import SubgoalAgent
@@ -26,7 +27,8 @@ __all__ = ["PLANNERS", "make_agent", "register_planner"]
 #: Factories of the registered planners, by name; ``factory(**kwargs)`` builds one. A
 #: variant of a planner is an entry with other settings, not a class: ``mrlsp_100k`` is
 #: MR-LSP with 100,000 PO-UCT samples per step (the paper's remedy for its 3-robot
-#: office run).
+#: office run). ``lsa_lsp_oracle`` and ``mrlsp_oracle`` are those planners fed subgoal
+#: properties from the true map (:mod:`agents.property_oracle`, a diagnostic).
 PLANNERS: dict[str, Callable[..., Agent]] = {
     "known_map": KnownMapAgent,
     "optimistic": OptimisticAgent,
@@ -36,6 +38,9 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "mrlsp_100k": functools.partial(MRLSPAgent, samples=100_000),
     "rl": RLAgent,
     "rl_subgoal": SubgoalAgent,
+    # Diagnostics that read the true map, like known_map (agents.property_oracle).
+    "lsa_lsp_oracle": functools.partial(PropertyOracleAgent, "lsa_lsp"),
+    "mrlsp_oracle": functools.partial(PropertyOracleAgent, "mrlsp"),
 }
 
 
