@@ -10,6 +10,8 @@ cost, labelled from the robot nearest the frontier as in the training data. Ever
 else (lineage, the ``R_E`` floor, ties, commitment, the watchdog, the search) is the
 planner's own, so the gap between a planner and its oracle is the part of its cost owed
 to estimation error, and the oracle's remaining cost is owed to the planner.
+``oracle_weight`` below 1 mixes label and estimate (an estimator part of the way to the
+truth), which shows how the cost falls as the estimates improve.
 
 Example:
     >>> from agents import make_agent
@@ -29,6 +31,7 @@ from agents.lsa_lsp import LSALSPAgent
 from agents.lsp import SubgoalProps
 from agents.mrlsp import MRLSPAgent
 from agents.protocol import TaskInfo
+from mrlsp_env.checks import check_number
 from mrlsp_env.maps.world import World
 
 __all__ = ["ORACLE_PROPERTIES", "PropertyOracleAgent", "TrueMapProperties", "parse_oracle"]
@@ -65,12 +68,18 @@ class TrueMapProperties:
     Args:
         occupancy: ``int8[rows, cols]`` true map (0 free, 1 occupied).
         replace: Which of :data:`ORACLE_PROPERTIES` to take from the labels.
+        weight: Weight of the label against the estimate in each replaced value (1: the
+            label alone; 0.5: their mean, an estimator halfway to the truth).
     """
 
-    def __init__(self, occupancy: np.ndarray, replace: frozenset[str]) -> None:
+    def __init__(self, occupancy: np.ndarray, replace: frozenset[str], weight: float = 1.0) -> None:
         """Keep the map and the choice."""
         self.occupancy = np.asarray(occupancy)
         self.replace = frozenset(replace)
+        self.weight = float(weight)
+
+    def _mix(self, estimate: np.ndarray, label: np.ndarray) -> np.ndarray:
+        return self.weight * label + (1.0 - self.weight) * estimate
 
     def __call__(self, problem: AssignmentProblem, props: SubgoalProps) -> SubgoalProps:
         """The labels of ``problem.frontiers`` where chosen, ``props`` elsewhere."""
@@ -89,12 +98,13 @@ class TrueMapProperties:
             )  # fmt: skip
             mine = np.flatnonzero(closest == robot)
             feasible = labels.prob_feasible[mine] > 0.5
+            yes, no = mine[feasible], mine[~feasible]
             if "P_S" in self.replace:
-                prob[mine] = feasible.astype(np.float64)
+                prob[mine] = self._mix(prob[mine], feasible.astype(np.float64))
             if "R_S" in self.replace:
-                success[mine[feasible]] = labels.success_cost[mine[feasible]]
+                success[yes] = self._mix(success[yes], labels.success_cost[yes])
             if "R_E" in self.replace:
-                exploration[mine[~feasible]] = labels.exploration_cost[mine[~feasible]]
+                exploration[no] = self._mix(exploration[no], labels.exploration_cost[no])
         return SubgoalProps(prob, success, exploration)
 
 
@@ -105,20 +115,31 @@ class PropertyOracleAgent(FrontierAgent):
         planner: ``"lsa_lsp"`` or ``"mrlsp"``: the planner whose estimates are replaced.
         oracle: What the true map replaces: ``"all"`` (default) or names of
             :data:`ORACLE_PROPERTIES` joined by ``+`` (``"P_S"``, ``"P_S+R_E"``).
+        oracle_weight: Weight of the true-map value against the network's, in ``(0, 1]``
+            (1, default: the true value alone).
         **settings: The settings of the planner (``weights``, ``samples``, ...).
 
     Raises:
-        ValueError: an unknown planner or oracle name.
+        ValueError: an unknown planner or oracle name, or ``oracle_weight`` outside
+            ``(0, 1]``.
     """
 
     uses_true_world = True
 
-    def __init__(self, planner: str = "lsa_lsp", oracle: str = "all", **settings: Any) -> None:
+    def __init__(
+        self,
+        planner: str = "lsa_lsp",
+        oracle: str = "all",
+        oracle_weight: float = 1.0,
+        **settings: Any,
+    ) -> None:
         """Build the planner and keep which properties to replace."""
         if planner not in _BASES:
             raise ValueError(f"planner must be one of {sorted(_BASES)}, got {planner!r}")
+        check_number("oracle_weight", oracle_weight, maximum=1, above=0)
         self.replace = parse_oracle(oracle)
         self.oracle = oracle
+        self.oracle_weight = float(oracle_weight)
         base = _BASES[planner](**settings)
         super().__init__(base.rule, base.inflation_radius_cells, name=f"{planner}_oracle")
 
@@ -129,4 +150,6 @@ class PropertyOracleAgent(FrontierAgent):
                 f"{type(self).__name__} needs the true world: call reset(task, world=env.world)"
             )
         super().reset(task, None, seed)
-        self.rule.property_source = TrueMapProperties(world.occupancy, self.replace)
+        self.rule.property_source = TrueMapProperties(
+            world.occupancy, self.replace, self.oracle_weight
+        )

@@ -59,6 +59,13 @@ def test_true_map_properties_replace_only_what_was_asked():
     assert got.success_cost[door] == 9.0 and got.exploration_cost[hall] == 30.0
     # The input is not changed in place.
     assert net.prob_feasible.tolist() == [0.6, 0.6]
+    # Halfway to the truth: the mean of label and estimate where replaced.
+    half = TrueMapProperties(true, parse_oracle("all"), weight=0.5)(problem, net)
+    assert half.prob_feasible[door] == pytest.approx(0.3)
+    assert half.prob_feasible[hall] == pytest.approx(0.8)
+    assert half.exploration_cost[door] == pytest.approx((4 * SQRT2 + 30) / 2, abs=1e-5)
+    assert half.success_cost[hall] == pytest.approx((2 * SQRT2 - 2 + 9) / 2, abs=1e-5)
+    assert half.success_cost[door] == 9.0
 
 
 def test_oracle_names_and_errors():
@@ -69,6 +76,9 @@ def test_oracle_names_and_errors():
             parse_oracle(bad)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="planner must be one of"):
         PropertyOracleAgent("optimistic")
+    for weight in (0, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="oracle_weight"):
+            PropertyOracleAgent("lsa_lsp", oracle_weight=weight)
     agent = make_agent("mrlsp_oracle", oracle="P_S", samples=100)
     assert agent.uses_true_world and agent.name == "mrlsp_oracle" and agent.samples == 100
     env = office_v0.parallel_env(num_robots=1, camera=True, world_config=OfficeConfig.small())
