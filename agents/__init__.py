@@ -33,9 +33,10 @@ from agents.navigation import Navigator, Target
 from agents.nearest_frontier import NearestFrontierAgent
 from agents.optimistic import OptimisticAgent
 from agents.protocol import Agent, TaskInfo
-from agents.registry import PLANNERS, make_agent, register_planner
+from agents.registry import DIAGNOSTICS, PLANNERS, make_agent, register_planner
 
 __all__ = [
+    "DIAGNOSTICS",
     "PLANNERS",
     "Agent",
     "KnownMapAgent",

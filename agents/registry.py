@@ -22,13 +22,12 @@ from agents.protocol import Agent
 from agents.rl.agent import RLAgent
 from agents.rl.subgoal import SubgoalAgent
 
-__all__ = ["PLANNERS", "make_agent", "register_planner"]
+__all__ = ["DIAGNOSTICS", "PLANNERS", "make_agent", "register_planner"]
 
 #: Factories of the registered planners, by name; ``factory(**kwargs)`` builds one. A
 #: variant of a planner is an entry with other settings, not a class: ``mrlsp_100k`` is
 #: MR-LSP with 100,000 PO-UCT samples per step (the paper's remedy for its 3-robot
-#: office run). ``lsa_lsp_oracle`` and ``mrlsp_oracle`` are those planners fed subgoal
-#: properties from the true map (:mod:`agents.property_oracle`, a diagnostic).
+#: office run).
 PLANNERS: dict[str, Callable[..., Agent]] = {
     "known_map": KnownMapAgent,
     "optimistic": OptimisticAgent,
@@ -38,7 +37,13 @@ PLANNERS: dict[str, Callable[..., Agent]] = {
     "mrlsp_100k": functools.partial(MRLSPAgent, samples=100_000),
     "rl": RLAgent,
     "rl_subgoal": SubgoalAgent,
-    # Diagnostics that read the true map, like known_map (agents.property_oracle).
+}
+
+#: Diagnostics, by name: built by :func:`make_agent` and swept by ``benchmarks.sweep``,
+#: but not leaderboard planners (the runner plays :data:`PLANNERS`). ``lsa_lsp_oracle``
+#: and ``mrlsp_oracle`` are those planners fed subgoal properties from the true map
+#: (:mod:`agents.property_oracle`).
+DIAGNOSTICS: dict[str, Callable[..., Agent]] = {
     "lsa_lsp_oracle": functools.partial(PropertyOracleAgent, "lsa_lsp"),
     "mrlsp_oracle": functools.partial(PropertyOracleAgent, "mrlsp"),
 }
@@ -71,13 +76,14 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     """Build the planner registered as ``name`` with ``kwargs``.
 
     Raises:
-        ValueError: no planner is registered as ``name``; the message lists the
-            registered ones.
+        ValueError: no planner or diagnostic is registered as ``name``; the message
+            lists the registered ones.
     """
     try:
-        factory = PLANNERS[name]
+        factory = PLANNERS[name] if name in PLANNERS else DIAGNOSTICS[name]
     except (KeyError, TypeError):
         raise ValueError(
-            f"unknown planner {name!r}; registered planners: {sorted(PLANNERS)}"
+            f"unknown planner {name!r}; registered planners: {sorted(PLANNERS)}; "
+            f"diagnostics: {sorted(DIAGNOSTICS)}"
         ) from None
     return factory(**kwargs)

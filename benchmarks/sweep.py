@@ -314,10 +314,10 @@ def run_sweep(settings: SweepSettings, command: str | None = None) -> Path:
             bad backend settings, or a folder of other run settings.
         RuntimeError: ``backend="ray"`` without Ray installed.
     """
-    from agents.registry import PLANNERS, make_agent
+    from agents.registry import DIAGNOSTICS, PLANNERS, make_agent
 
     check_seeds(settings.seeds)
-    factories = variants(settings.planner, settings.params, PLANNERS)
+    factories = variants(settings.planner, settings.params, {**PLANNERS, **DIAGNOSTICS})
     names = {
         name: dict(zip(settings.params, values, strict=True))
         for name, values in zip(

@@ -120,3 +120,18 @@ def test_with_true_p_s_the_robot_only_heads_for_frontiers_that_lead_to_the_goal(
         observations, _, _, _, infos = env.step(actions)
     assert infos[task.agents[0]]["success"]
     assert checked >= 5  # steps with a frontier target (the goal is seen late)
+
+
+def test_diagnostics_are_built_and_swept_by_name_but_not_played_by_the_leaderboard():
+    from agents.registry import DIAGNOSTICS, PLANNERS
+    from benchmarks import run as bench
+    from benchmarks.sweep import variants
+
+    assert {"lsa_lsp_oracle", "mrlsp_oracle"} <= set(DIAGNOSTICS)
+    assert not set(DIAGNOSTICS) & set(PLANNERS)
+    specs = bench.episode_specs(bench.Settings(seeds="2000"), bench.registered_planners())
+    assert specs and not any(s.planner in DIAGNOSTICS for s in specs)
+    swept = variants("lsa_lsp_oracle", {"oracle_weight": (0.5, 1.0)}, {**PLANNERS, **DIAGNOSTICS})
+    assert len(swept) == 2
+    with pytest.raises(ValueError, match="diagnostics: .*lsa_lsp_oracle"):
+        make_agent("lsa_lsp_oracel")
