@@ -5,8 +5,10 @@ records in ``benchmarks/results/leaderboard_validation/`` (commit 49002e7; the p
 code of these sweeps decides the same with the same weights: golden record) with the
 sweeps ``oracle_lsa_office/`` and ``oracle_mrlsp_office/`` beside this folder, where
 ``lsa_lsp_oracle`` and ``mrlsp_oracle`` (``agents.property_oracle``) take ``P_S`` alone
-(``oracle='P_S'``) or all three properties (``oracle='all'``) from the true map. Counts
-every episode. Writes ``compare.md`` beside this file.
+(``oracle='P_S'``) or all three properties (``oracle='all'``) from the true map, and
+``oracle_weight_lsa_office/``, where LSA-LSP's ``P_S`` is the ``oracle_weight`` mix of
+label and network (an estimator part of the way to the truth).
+Counts every episode. Writes ``compare.md`` beside this file.
 
 Run from the repository root: ``python benchmarks/results/sweeps/oracle_office/compare.py``.
 """
@@ -21,11 +23,21 @@ from mrlsp_env.io import atomic_write_text
 
 HERE = Path(__file__).resolve().parent
 BASE = HERE.parents[1] / "leaderboard_validation" / "results.jsonl"
-SWEEPS = (HERE.parent / "oracle_lsa_office", HERE.parent / "oracle_mrlsp_office")
+SWEEPS = tuple(
+    HERE.parent / f"{name}_office" for name in ("oracle_lsa", "oracle_mrlsp", "oracle_weight_lsa")
+)
+LSA_WEIGHTS = (0.1, 0.25, 0.5)
 #: (planner, robots) -> the rows shown: (label, record planner name).
 CASES = {
     ("lsa_lsp", k): (
         ("network (shipped)", "lsa_lsp"),
+        *(
+            (
+                f"P_S {w} oracle + {1 - w:g} network",
+                f"lsa_lsp_oracle[oracle_weight={w},oracle='P_S']",
+            )
+            for w in LSA_WEIGHTS
+        ),
         ("oracle P_S", "lsa_lsp_oracle[oracle='P_S']"),
         ("oracle all", "lsa_lsp_oracle[oracle='all']"),
     )
