@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from agents.frontier_agent import AssignmentProblem
-from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
+from agents.learning.features import IMAGE_SHAPE, map_context, subgoal_inputs
 from agents.lsp import SubgoalProps
 
 __all__ = ["SubgoalPropertyCache"]
@@ -26,7 +26,8 @@ class SubgoalPropertyCache:
 
     Args:
         estimator: A :class:`~agents.learning.estimator.SubgoalEstimator` (or anything with
-            its ``estimate(images, positions)``).
+            its ``estimate(images, positions)``; one whose ``map_context`` is true is also
+            given the team map's crops, ``estimate(images, positions, maps)``).
         image_shape: ``(height, width)`` of the stored-resolution images fed to it.
         reestimate_ratio: Evaluate a frontier again when the nearest robot is closer to it
             than this fraction of its distance at the last evaluation (a nearer view);
@@ -103,7 +104,8 @@ class SubgoalPropertyCache:
             started = time.perf_counter()
             view = problem.view
             closest = np.argmin(problem.to_frontier[:, new], axis=0)
-            images, positions, order = [], [], []
+            wants_maps = bool(getattr(self.estimator, "map_context", False))
+            images, positions, maps, order = [], [], [], []
             for robot in sorted({int(r) for r in closest}):
                 mine = [new[j] for j in np.flatnonzero(closest == robot)]
                 points = np.array([frontiers[k].point for k in mine], dtype=np.int64)
@@ -115,9 +117,12 @@ class SubgoalPropertyCache:
                 )
                 images.append(img)
                 positions.append(pos)
+                if wants_maps:
+                    maps.append(map_context(view.known, view.positions[robot], points))
                 order.extend(mine)
+            extra = (np.concatenate(maps),) if wants_maps else ()
             prob, success, exploration = self.estimator.estimate(
-                np.concatenate(images), np.concatenate(positions)
+                np.concatenate(images), np.concatenate(positions), *extra
             )
             if self.p_logit_bias:
                 with np.errstate(divide="ignore"):

@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -38,6 +39,7 @@ __all__ = [
     "WEIGHTS_DIR",
     "SubgoalEstimator",
     "images_to_tensor",
+    "maps_to_tensor",
     "shipped_weights",
 ]
 
@@ -86,6 +88,23 @@ def images_to_tensor(
     if fy > 1:
         x = torch.nn.functional.avg_pool2d(x, fy)
     return x.contiguous()
+
+
+def maps_to_tensor(maps: np.ndarray | torch.Tensor, config: Any) -> torch.Tensor:
+    """Convert ``uint8[k, s, s, c]`` map crops to ``float32[k, c, s, s]`` in ``[0, 1]``.
+
+    Raises:
+        ValueError: the crops do not have the ``map_size`` and ``map_channels`` of
+            ``config`` (a :class:`~agents.learning.model.NetConfig`).
+    """
+    tensor = torch.as_tensor(maps)
+    want = (config.map_size, config.map_size, config.map_channels)
+    if tensor.ndim != 4 or tuple(tensor.shape[1:]) != want:
+        raise ValueError(
+            f"map crops must be [k, {want[0]}, {want[1]}, {want[2]}] for this network, "
+            f"got {tuple(tensor.shape)}"
+        )
+    return tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0).contiguous()
 
 
 class SubgoalEstimator:
@@ -139,8 +158,13 @@ class SubgoalEstimator:
         net, info = load_checkpoint(path)
         return cls(net, info.get("world"), precision=precision)
 
+    @property
+    def map_context(self) -> bool:
+        """Whether the network also takes map crops (``NetConfig.map_channels > 0``)."""
+        return bool(self.net.config.map_channels)
+
     def estimate(
-        self, images: np.ndarray, positions: np.ndarray
+        self, images: np.ndarray, positions: np.ndarray, maps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return ``(prob_feasible, success_cost, exploration_cost)``, ``float64[k]`` each.
 
@@ -150,6 +174,13 @@ class SubgoalEstimator:
         Args:
             images: ``uint8[k, h, w, 3]`` from :func:`~agents.learning.features.subgoal_inputs`.
             positions: ``float32[k, 4]`` from the same call.
+            maps: ``uint8[k, size, size, channels]`` from
+                :func:`~agents.learning.features.map_context`, for a network with a map
+                input (:attr:`map_context`); ``None`` otherwise.
+
+        Raises:
+            ValueError: ``maps`` missing for a network with a map input, given to one
+                without, or of the wrong shape.
         """
         k = len(images)
         if k == 0:
@@ -158,12 +189,19 @@ class SubgoalEstimator:
         x = images_to_tensor(images, self.net.config.image_shape).to(self._dtype)
         p = torch.as_tensor(np.asarray(positions, dtype=np.float32)).reshape(k, -1)
         p = p.to(self._dtype)
+        if (maps is None) == self.map_context:
+            raise ValueError(
+                "this network takes map crops (features.map_context)"
+                if self.map_context
+                else "this network takes no map crops; pass maps=None"
+            )
+        m = None if maps is None else maps_to_tensor(maps, self.net.config).to(self._dtype)
         previous = torch.get_num_threads()
         if self.threads is not None and self.threads != previous:
             torch.set_num_threads(self.threads)
         try:
             with torch.inference_mode():
-                out = self._run(x, p).numpy().astype(np.float64)
+                out = self._run(x, p, m).numpy().astype(np.float64)
         finally:
             if torch.get_num_threads() != previous:
                 torch.set_num_threads(previous)

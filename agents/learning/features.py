@@ -11,6 +11,12 @@ Positions are expressed in the frame of that rolled view: ``+x`` along ``theta``
 90 degrees counter-clockwise in the ``(x, y) = (col, row)`` plane; the subgoal is
 therefore at ``(distance, ~0)``. Positions are given in cells divided by
 :data:`POSITION_SCALE_CELLS`.
+
+:func:`map_context` is an optional further input, not in the paper (whose network sees
+the image alone): the team's occupancy map around the subgoal, in the same rotated frame,
+at :data:`MAP_CONTEXT_SCALES` cells per pixel, as the fraction of known-free and
+known-occupied cells under each pixel (unknown: neither). A network trained with it
+(``NetConfig.map_channels``) gets it from data generated with ``--map-context``.
 """
 
 from __future__ import annotations
@@ -20,13 +26,24 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["IMAGE_SHAPE", "POSITION_SCALE_CELLS", "subgoal_inputs"]
+__all__ = [
+    "IMAGE_SHAPE",
+    "MAP_CONTEXT_SCALES",
+    "MAP_CONTEXT_SIZE",
+    "POSITION_SCALE_CELLS",
+    "map_context",
+    "subgoal_inputs",
+]
 
 #: ``(height, width)`` of the network's input image [pixels] (the camera gives 128 x 512;
 #: a quarter of each side keeps CPU training within minutes).
 IMAGE_SHAPE: tuple[int, int] = (32, 128)
 #: Positions are fed to the network in units of this many cells.
 POSITION_SCALE_CELLS = 100.0
+#: Side of the map-context crop [pixels].
+MAP_CONTEXT_SIZE = 64
+#: Cells per pixel of each map-context scale (64 pixels span 128 and 256 cells).
+MAP_CONTEXT_SCALES: tuple[int, ...] = (2, 4)
 
 
 def subgoal_inputs(
@@ -84,3 +101,82 @@ def subgoal_inputs(
             positions[j, offset] = (c * dx + s * dy) / POSITION_SCALE_CELLS
             positions[j, offset + 1] = (-s * dx + c * dy) / POSITION_SCALE_CELLS
     return images, positions
+
+
+def _block_mean(plane: np.ndarray, scale: int) -> np.ndarray:
+    """Mean of each ``scale x scale`` block (the map padded with zeros to a multiple)."""
+    rows, cols = plane.shape
+    padded = np.zeros((-(-rows // scale) * scale, -(-cols // scale) * scale), np.float32)
+    padded[:rows, :cols] = plane
+    shape = (padded.shape[0] // scale, scale, padded.shape[1] // scale, scale)
+    return padded.reshape(shape).mean(axis=(1, 3))
+
+
+def map_context(
+    known: np.ndarray,
+    robot_position: np.ndarray,
+    subgoal_points: np.ndarray,
+    size: int = MAP_CONTEXT_SIZE,
+    scales: tuple[int, ...] = MAP_CONTEXT_SCALES,
+) -> np.ndarray:
+    """Return the team map around each of ``k`` subgoals, in their views' frames.
+
+    Pixel ``(v, u)`` of a crop (row ``v``, column ``u``) lies ``(u - c) * scale`` cells
+    along the view's ``+x`` (robot towards subgoal) and ``(v - c) * scale`` along its
+    ``+y`` from the subgoal point, ``c = (size - 1) / 2``, sampled bilinearly from the
+    map's ``scale x scale`` block means (outside the map: unknown).
+
+    Args:
+        known: ``int8[rows, cols]`` the team map (-1 unknown, 0 free, 1 occupied).
+        robot_position: ``(row, col)`` of the robot the subgoals are seen from [cells].
+        subgoal_points: ``[k, 2]`` ``(row, col)`` of the subgoals' points [cells].
+        size: Side of each crop [pixels].
+        scales: Cells per pixel of each pair of channels.
+
+    Returns:
+        ``uint8[k, size, size, 2 * len(scales)]``: per scale, the free and the occupied
+        fraction under each pixel, times 255.
+
+    Raises:
+        ValueError: ``known`` is not 2-D, ``subgoal_points`` not ``[k, 2]``, or ``size``
+            or a scale below 1.
+    """
+    known = np.asarray(known)
+    if known.ndim != 2:
+        raise ValueError(f"known must be a 2-D map, got shape {known.shape}")
+    points = np.asarray(subgoal_points, dtype=np.float64)
+    if points.size and (points.ndim != 2 or points.shape[1] != 2):
+        raise ValueError(f"subgoal_points must be [k, 2] (row, col), got shape {points.shape}")
+    points = points.reshape(-1, 2)
+    if int(size) < 1 or not scales or min(int(s) for s in scales) < 1:
+        raise ValueError(f"size and scales must be >= 1, got size={size}, scales={scales}")
+    size = int(size)
+    here = np.asarray(robot_position, dtype=np.float64)
+    planes = [[_block_mean(known == value, int(scale)) for value in (0, 1)] for scale in scales]
+    out = np.zeros((len(points), size, size, 2 * len(scales)), dtype=np.uint8)
+    centre = (size - 1) / 2.0
+    for j, point in enumerate(points):
+        rel = point - here
+        theta = math.atan2(rel[0], rel[1])
+        c, s = math.cos(theta), math.sin(theta)
+        for n, scale in enumerate(scales):
+            # Inverse map: crop pixel (u, v) -> block-mean coordinates (col, row).
+            col0 = (point[1] + 0.5) / scale - 0.5
+            row0 = (point[0] + 0.5) / scale - 0.5
+            matrix = np.array(
+                [
+                    [c, -s, col0 - centre * (c - s)],
+                    [s, c, row0 - centre * (s + c)],
+                ]
+            )
+            for m, plane in enumerate(planes[n]):
+                crop = cv2.warpAffine(
+                    plane,
+                    matrix,
+                    (size, size),
+                    flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                    borderMode=cv2.BORDER_CONSTANT,
+                    borderValue=0.0,
+                )
+                out[j, :, :, 2 * n + m] = np.rint(np.clip(crop, 0.0, 1.0) * 255.0)
+    return out

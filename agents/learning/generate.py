@@ -38,19 +38,27 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning.features import IMAGE_SHAPE, subgoal_inputs
+from agents.learning.features import (
+    IMAGE_SHAPE,
+    MAP_CONTEXT_SCALES,
+    MAP_CONTEXT_SIZE,
+    subgoal_inputs,
+)
+from agents.learning.features import map_context as map_crops
 from agents.learning.labels import LABEL_FIELDS, subgoal_labels
 from mrlsp_env.checks import check_int
 from mrlsp_env.progress import progress_bar
 
 __all__ = [
     "DRIVERS",
+    "MAP_FIELD",
     "SAMPLE_FIELDS",
     "GenerateSettings",
     "generate",
     "generate_map",
     "load_shards",
     "main",
+    "sample_fields",
 ]
 
 _log = logging.getLogger(__name__)
@@ -72,6 +80,21 @@ SAMPLE_FIELDS: tuple[str, ...] = (
     "robot_distance",
     "goal_distance",
 )
+#: The optional array of shards made with ``map_context``: the team map around each
+#: subgoal (:func:`agents.learning.features.map_context`).
+MAP_FIELD = "maps"
+
+
+def sample_fields(arrays_or_settings: Any) -> tuple[str, ...]:
+    """:data:`SAMPLE_FIELDS`, plus :data:`MAP_FIELD` for map-context data.
+
+    Takes :class:`GenerateSettings` or a shard's ``{name: array}``.
+    """
+    if isinstance(arrays_or_settings, GenerateSettings):
+        has_maps = arrays_or_settings.map_context
+    else:
+        has_maps = MAP_FIELD in arrays_or_settings
+    return (*SAMPLE_FIELDS, MAP_FIELD) if has_maps else SAMPLE_FIELDS
 
 
 @dataclass(frozen=True)
@@ -89,6 +112,9 @@ class GenerateSettings:
             weights' digest, so data of other weights is never mixed into one folder.
         image_shape: ``(height, width)`` of the stored images.
         camera_shape: ``(height, width)`` of the rendered panorama.
+        map_context: Also store the team map around each subgoal
+            (:func:`agents.learning.features.map_context`, :data:`MAP_FIELD`), the input
+            of a network with ``NetConfig.map_channels`` (not in the paper).
     """
 
     world: str = "office"
@@ -99,6 +125,7 @@ class GenerateSettings:
     camera_shape: tuple[int, int] = (128, 512)
     driver: str = "optimistic"
     driver_weights: str | None = None
+    map_context: bool = False
 
     def __post_init__(self) -> None:
         """Check the fields."""
@@ -126,10 +153,12 @@ class GenerateSettings:
         fields = json.loads(json.dumps(asdict(self)))
         # The default driver adds nothing, so manifests written before drivers existed
         # still match their settings.
-        del fields["driver"], fields["driver_weights"]
+        del fields["driver"], fields["driver_weights"], fields["map_context"]
         if self.driver != "optimistic":
             fields["driver"] = self.driver
             fields["driver_weights_sha256"] = self.driver_digest()
+        if self.map_context:
+            fields["map_context"] = {"size": MAP_CONTEXT_SIZE, "scales": list(MAP_CONTEXT_SCALES)}
         return {"format": FORMAT_VERSION, "world_version": generator_version(self.world), **fields}
 
     def driver_digest(self) -> str | None:
@@ -186,7 +215,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     world = env.world
     tracker = subgoals.FrontierTracker()
     seen: set[int] = set()
-    rows: dict[str, list[np.ndarray]] = {name: [] for name in SAMPLE_FIELDS}
+    rows: dict[str, list[np.ndarray]] = {name: [] for name in sample_fields(settings)}
     step = 0
     infos: Mapping[str, Any] = {}
     while env.agents:
@@ -223,6 +252,8 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
                 )
                 rows["images"].append(images)
                 rows["positions"].append(positions)
+                if settings.map_context:
+                    rows[MAP_FIELD].append(map_crops(view.known, view.positions[robot], points))
                 for name in LABEL_FIELDS:
                     rows[name].append(getattr(labels, name)[mine])
                 rows["seed"].append(np.full(len(mine), int(seed), dtype=np.int32))
@@ -236,7 +267,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     env.close()
     last = infos[task.agents[0]] if infos else {}
     cost = last.get("cost_m") if last.get("success") else None  # inf until known
-    out = _stack(rows, settings.image_shape)
+    out = _stack(rows, settings.image_shape, sample_fields(settings))
     out["episode"] = np.array(
         [
             step,
@@ -249,14 +280,18 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
 
 
 def _stack(
-    rows: Mapping[str, list[np.ndarray]], image_shape: tuple[int, int]
+    rows: Mapping[str, list[np.ndarray]],
+    image_shape: tuple[int, int],
+    fields: Sequence[str] = SAMPLE_FIELDS,
 ) -> dict[str, np.ndarray]:
+    channels = 2 * len(MAP_CONTEXT_SCALES)
     empty: dict[str, np.ndarray] = {
         "images": np.zeros((0, *image_shape, 3), np.uint8),
         "positions": np.zeros((0, 4), np.float32),
+        MAP_FIELD: np.zeros((0, MAP_CONTEXT_SIZE, MAP_CONTEXT_SIZE, channels), np.uint8),
     }
     out = {}
-    for name in SAMPLE_FIELDS:
+    for name in fields:
         if rows[name]:
             out[name] = np.concatenate(rows[name])
         else:
@@ -286,10 +321,11 @@ def _read_shard(path: Path) -> dict[str, np.ndarray] | None:
     """The shard's arrays, or ``None`` when the file is missing or unreadable."""
     try:
         with np.load(path, allow_pickle=False) as data:
-            arrays = {name: data[name] for name in (*SAMPLE_FIELDS, "episode")}
+            names = (*SAMPLE_FIELDS, "episode", *([MAP_FIELD] if MAP_FIELD in data else []))
+            arrays = {name: data[name] for name in names}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None  # missing, torn (BadZipFile), or holding pickled objects (ValueError)
-    sizes = {len(arrays[name]) for name in SAMPLE_FIELDS}
+    sizes = {len(arrays[name]) for name in sample_fields(arrays)}
     return arrays if len(sizes) == 1 else None
 
 
@@ -454,7 +490,15 @@ def load_shards(
         parts.append(arrays)
     if not parts:
         raise FileNotFoundError(f"{folder} holds no shards")
-    return {name: np.concatenate([p[name] for p in parts]) for name in SAMPLE_FIELDS}
+    has_maps = bool(manifest.get("settings", {}).get("map_context"))
+    fields = (*SAMPLE_FIELDS, MAP_FIELD) if has_maps else SAMPLE_FIELDS
+    lacking = [s for s, p in zip(wanted, parts, strict=True) if not set(fields) <= set(p)]
+    if lacking:
+        raise FileNotFoundError(
+            f"shards of seeds {lacking[:10]} in {folder} lack the map crops its manifest "
+            "promises; rerun the generator"
+        )
+    return {name: np.concatenate([p[name] for p in parts]) for name in fields}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -485,6 +529,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="checkpoint of a learned driver (default: the world's shipped weights)",
     )
     parser.add_argument("--max-cycles", type=int, default=1000, help="step limit per map")
+    parser.add_argument(
+        "--map-context",
+        action="store_true",
+        help="also store the team map around each subgoal, the input of a network trained "
+        "with --map-context (not in the paper)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -496,6 +546,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             max_cycles=args.max_cycles,
             driver=args.driver,
             driver_weights=args.driver_weights,
+            map_context=args.map_context,
         )
         seeds = parse_seeds(args.seeds)
         out = args.out or Path("data") / (f"{args.world}_small" if args.small else args.world)

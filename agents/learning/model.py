@@ -16,6 +16,11 @@ With ``stem_stride=2`` the network takes the stored 32 x 128 image itself: its f
 convolution (4 x 4, stride 2) learns the down-sampling that area averaging does
 otherwise, at the cost of the 16 x 64 network's first layer (the rest is unchanged).
 :class:`NetConfig` records the choice and travels with every checkpoint.
+
+With ``map_channels > 0`` (not in the paper) the network also takes the team map around
+the subgoal (:func:`agents.learning.features.map_context`): a branch of four stride-2
+3 x 3 convolutions and one fully connected layer, whose features join the image
+features and the positions at the head.
 """
 
 from __future__ import annotations
@@ -43,6 +48,11 @@ class NetConfig:
         late_channels: Output channels of each block after the injection.
         hidden: Widths of the fully connected layers before the 3 outputs.
         position_features: Numbers of position inputs (subgoal x, y, goal x, y).
+        map_channels: Channels of the map-context input (0: none, the paper's network).
+        map_size: Side of the map-context input [pixels].
+        map_branch: Output channels of the map branch's stride-2 convolutions.
+        map_features: Width of the map branch's output (joined at the head with the
+            image features and the positions).
         early_convs: Convolutions per early block.
         late_convs: Convolutions per late block.
         stem_stride: Stride of the first convolution (1: a 3 x 3 convolution like the
@@ -58,6 +68,10 @@ class NetConfig:
     early_convs: int = 1
     late_convs: int = 2
     stem_stride: int = 1
+    map_channels: int = 0
+    map_size: int = 64
+    map_branch: tuple[int, ...] = (16, 32, 32, 32)
+    map_features: int = 64
 
     def __post_init__(self) -> None:
         """Check the fields and that pooling leaves at least one pixel."""
@@ -70,7 +84,18 @@ class NetConfig:
                 f"image_shape {self.image_shape} must be divisible by {factor} (stem stride "
                 f"{self.stem_stride} and the 2 x 2 poolings that leave a feature map of height 2)"
             )
-        for name in ("early_channels", "late_channels", "hidden"):
+        if int(self.map_channels) < 0:
+            raise ValueError(f"map_channels must be >= 0, got {self.map_channels!r}")
+        if self.map_channels and (
+            int(self.map_size) % 2 ** len(self.map_branch) or int(self.map_size) < 1
+        ):
+            raise ValueError(
+                f"map_size {self.map_size} must be a positive multiple of "
+                f"{2 ** len(self.map_branch)} (one halving per map_branch layer)"
+            )
+        for name in ("map_channels", "map_size", "map_features"):
+            object.__setattr__(self, name, int(getattr(self, name)))
+        for name in ("early_channels", "late_channels", "hidden", "map_branch"):
             values = tuple(int(v) for v in getattr(self, name))
             if not values or min(values) < 1:
                 raise ValueError(f"{name} must be a non-empty tuple of positive ints, got {values}")
@@ -151,6 +176,25 @@ class SubgoalNet(nn.Module):
         self.late = nn.Sequential(*late)
         height, width = (v // cfg.stem_stride >> pools for v in cfg.image_shape)
         flat = cin * height * width
+        self.map_net: nn.Sequential | None = None
+        if cfg.map_channels:
+            layers: list[nn.Module] = []
+            cin = cfg.map_channels
+            for cout in cfg.map_branch:
+                layers += [
+                    nn.Conv2d(cin, cout, 3, stride=2, padding=1, bias=False),
+                    nn.BatchNorm2d(cout),
+                    nn.ReLU(inplace=True),
+                ]
+                cin = cout
+            side = cfg.map_size >> len(cfg.map_branch)
+            layers += [
+                nn.Flatten(),
+                nn.Linear(cin * side * side, cfg.map_features),
+                nn.ReLU(inplace=True),
+            ]
+            self.map_net = nn.Sequential(*layers)
+            flat += cfg.map_features + cfg.position_features
         head: list[nn.Module] = []
         for width in cfg.hidden:
             head += [nn.Linear(flat, width), nn.ReLU(inplace=True)]
@@ -158,17 +202,34 @@ class SubgoalNet(nn.Module):
         head.append(nn.Linear(flat, 3))
         self.head = nn.Sequential(*head)
 
-    def forward(self, images: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, images: torch.Tensor, positions: torch.Tensor, maps: torch.Tensor | None = None
+    ) -> torch.Tensor:
         """Return ``[batch, 3]``: logit of ``P_S``, ``R_S`` and ``R_E`` [cells].
 
         Args:
             images: ``float32[batch, 3, height, width]`` in ``[0, 1]``.
             positions: ``float32[batch, position_features]``.
+            maps: ``float32[batch, map_channels, map_size, map_size]`` in ``[0, 1]``;
+                required exactly when ``config.map_channels > 0``.
+
+        Raises:
+            ValueError: ``maps`` given to a network without a map input or missing for
+                one with it.
         """
+        if (maps is None) != (self.map_net is None):
+            want = self.config.map_channels
+            raise ValueError(
+                f"this network takes {'no map input' if not want else f'{want}-channel maps'}"
+                f", got {'none' if maps is None else tuple(maps.shape)}"
+            )
         x = self.early(images)
         pos = positions[:, :, None, None].expand(-1, -1, x.shape[2], x.shape[3])
         x = self.late(torch.cat([x, pos], dim=1))
-        out = self.head(torch.flatten(x, 1))
+        x = torch.flatten(x, 1)
+        if self.map_net is not None:
+            x = torch.cat([x, self.map_net(maps), positions], dim=1)
+        out = self.head(x)
         # Costs are predicted in units of their loss scale, so the head sees O(1) targets.
         scale = out.new_tensor([1.0, COST_SCALE["success"], COST_SCALE["exploration"]])
         return out * scale
