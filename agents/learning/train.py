@@ -33,8 +33,9 @@ import numpy as np
 import torch
 
 from agents.learning.checkpoint import save_checkpoint
-from agents.learning.estimator import images_to_tensor
-from agents.learning.generate import MANIFEST_FILE, check_world_version, load_shards
+from agents.learning.estimator import images_to_tensor, maps_to_tensor
+from agents.learning.features import MAP_CONTEXT_SIZE
+from agents.learning.generate import MANIFEST_FILE, MAP_FIELD, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
 from mrlsp_env.checks import check_int
@@ -126,10 +127,15 @@ def roc_auc(labels: np.ndarray, scores: np.ndarray) -> float:
 
 
 class _Tensors:
-    """The samples as torch tensors (images kept uint8 until a batch is drawn)."""
+    """The samples as torch tensors (images and map crops kept uint8 until a batch is drawn)."""
 
     def __init__(self, arrays: Mapping[str, np.ndarray], index: np.ndarray) -> None:
         self.images = torch.from_numpy(np.ascontiguousarray(arrays["images"][index]))
+        self.maps = (
+            torch.from_numpy(np.ascontiguousarray(arrays[MAP_FIELD][index]))
+            if MAP_FIELD in arrays
+            else None
+        )
         self.fields = {
             name: torch.from_numpy(np.ascontiguousarray(arrays[name][index], dtype=np.float32))
             for name in ("positions", *LABEL_FIELDS)
@@ -138,11 +144,18 @@ class _Tensors:
     def __len__(self) -> int:
         return len(self.images)
 
-    def batch(self, rows: torch.Tensor, image_shape: tuple[int, int]) -> tuple[torch.Tensor, ...]:
+    def batch(self, rows: torch.Tensor, config: NetConfig) -> tuple[Any, ...]:
+        """``(images, positions, maps or None, *labels)`` of ``rows`` for ``config``."""
         labels = tuple(self.fields[name][rows] for name in LABEL_FIELDS)
+        maps = None
+        if config.map_channels:
+            if self.maps is None:
+                raise ValueError("this network takes map crops; the data holds none")
+            maps = maps_to_tensor(self.maps[rows], config)
         return (
-            images_to_tensor(self.images[rows], image_shape),
+            images_to_tensor(self.images[rows], config.image_shape),
             self.fields["positions"][rows],
+            maps,
             *labels,
         )
 
@@ -156,8 +169,8 @@ def evaluate(
     with torch.inference_mode():
         for start in range(0, len(data), batch_size):
             rows = torch.arange(start, min(start + batch_size, len(data)))
-            x, pos, *labels = data.batch(rows, net.config.image_shape)
-            out = net(x, pos)
+            x, pos, maps, *labels = data.batch(rows, net.config)
+            out = net(x, pos, maps)
             losses.append(float(subgoal_loss(out, *labels)) * len(rows))
             outputs.append(out.numpy())
     out = np.concatenate(outputs) if outputs else np.zeros((0, 3))
@@ -261,7 +274,19 @@ def train(
     resolution = _resolution_m(data_settings)
     train_maps, val_maps = split_maps(seeds, settings.val_fraction, settings.seed)
     parts = [load_shards(folder) for folder in folders]
-    arrays = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    has_maps = all(MAP_FIELD in p for p in parts)
+    if settings.net.map_channels and not has_maps:
+        raise ValueError(
+            f"the network takes map crops, but {', '.join(map(str, folders))} hold none in "
+            "every folder; generate the data with --map-context"
+        )
+    names = [n for n in parts[0] if n != MAP_FIELD or settings.net.map_channels]
+    arrays = {name: np.concatenate([p[name] for p in parts]) for name in names}
+    if settings.net.map_channels:
+        shape = tuple(arrays[MAP_FIELD].shape[1:])
+        want = (settings.net.map_size, settings.net.map_size, settings.net.map_channels)
+        if shape != want:
+            raise ValueError(f"the data's map crops are {shape}, the network takes {want}")
     del parts
     in_val = np.isin(arrays["seed"], val_maps)
     train_index = np.flatnonzero(~in_val)
@@ -294,8 +319,8 @@ def train(
         total = 0.0
         for k in range(steps_per_epoch):
             rows = order[k * settings.batch_size : (k + 1) * settings.batch_size]
-            x, pos, *labels = train_data.batch(rows, settings.net.image_shape)
-            loss = subgoal_loss(net(x, pos), *labels)
+            x, pos, maps, *labels = train_data.batch(rows, settings.net)
+            loss = subgoal_loss(net(x, pos, maps), *labels)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
@@ -385,8 +410,14 @@ def _data_metadata(
     }
 
 
-def _net_config(base: NetConfig, stem_stride: int) -> NetConfig:
-    """``base`` with ``stem_stride``, its input enlarged by the same factor."""
+def _net_config(base: NetConfig, stem_stride: int, map_context: bool = False) -> NetConfig:
+    """``base`` with ``stem_stride`` (its input enlarged by the same factor) and a map input."""
+    if map_context:
+        from agents.learning.features import MAP_CONTEXT_SCALES
+
+        base = dataclasses.replace(
+            base, map_channels=2 * len(MAP_CONTEXT_SCALES), map_size=MAP_CONTEXT_SIZE
+        )
     if stem_stride == base.stem_stride:
         return base
     scale = stem_stride / base.stem_stride
@@ -423,6 +454,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="2: the network takes the stored 32 x 128 images through a stride-2 first "
         "convolution (default 1: 16 x 64 area-averaged images)",
     )
+    parser.add_argument(
+        "--map-context",
+        action="store_true",
+        help="the network also takes the team map around each subgoal (data made with "
+        "generate --map-context; not in the paper)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -435,7 +472,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             seed=args.seed,
             threads=args.threads,
             max_samples=args.max_samples,
-            net=_net_config(defaults.net, args.stem_stride),
+            net=_net_config(defaults.net, args.stem_stride, args.map_context),
         )
         metadata = train(args.data, args.out, settings, not args.no_progress)
     except (ValueError, FileNotFoundError) as err:

@@ -41,7 +41,7 @@ def main() -> None:
     with torch.inference_mode():
         for start in range(0, len(data), 512):
             rows = torch.arange(start, min(start + 512, len(data)))
-            x, pos, *_ = data.batch(rows, net.config.image_shape)
+            x, pos, *_ = data.batch(rows, net.config)
             chunks.append(net(x, pos).numpy()[:, 0])
     logits = np.concatenate(chunks).astype(np.float64)
     labels = (data.fields["prob_feasible"].numpy() > 0.5).astype(np.float64)
