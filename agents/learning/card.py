@@ -39,21 +39,32 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
     generation, cpu_s = data.get("generation"), data["generation_cpu_s"]
     if generation is None and manifest_path.exists():
         manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-        generation, cpu_s = manifest.get("last_run"), manifest.get("generation_cpu_s", cpu_s)
+        # Only the folder the weights were trained on (a regenerated one may differ).
+        if manifest.get("total_samples") == data["samples_total"]:
+            generation = manifest.get("last_run")
+            cpu_s = manifest.get("generation_cpu_s", cpu_s)
     params = sum(p.numel() for p in net.parameters())
     lo, hi = data["seed_range"]
+    maps = data["settings"].get("map_context")
     lines = [
         f"## {world}",
         "",
         f"- File: `{path.name}` ({path.stat().st_size / 1e6:.2f} MB), weights SHA-256 "
         f"`{info['sha256'][:16]}...`; {params:,} parameters; torch {meta.get('torch')}.",
         f"- Data: `python -m agents.learning.generate --world {world} --seeds {lo}-{hi} "
-        f"--out data/{world}` (defaults: 1 robot, optimistic planner, max 1000 steps per map, "
+        f"--out data/{world}{' --map-context' if maps else ''}` (defaults: 1 robot, optimistic planner, max 1000 steps per map, "
         f"images {data['settings']['image_shape'][0]} x {data['settings']['image_shape'][1]} "
         f"from the {data['settings']['camera_shape'][0]} x {data['settings']['camera_shape'][1]}"
         f" panorama): {data['maps']} maps, {data['samples_total']:,} samples, of {world}"
         f" generator {data['settings'].get('world_version', 1)}.",
     ]
+    if net.config.map_channels:
+        lines.append(
+            f"- Map context (not in the paper): the network also takes the team map around "
+            f"each subgoal, {net.config.map_size} x {net.config.map_size} pixels at "
+            f"{' and '.join(map(str, maps['scales']))} cells per pixel "
+            "(`agents.learning.features.map_context`)."
+        )
     if generation:
         lines.append(
             f"- Data generation time: {generation['wall_s'] / 60:.1f} min wall with "

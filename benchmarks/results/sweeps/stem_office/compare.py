@@ -1,15 +1,17 @@
 """Office networks retrained on today's data, in closed loop on validation maps 1500-1599.
 
 Compares each network's sweeps (folders ``<net>_lsa_lsp`` and ``<net>_mrlsp`` beside this
-file) seed for seed with the shipped network's records in
-``benchmarks/results/leaderboard_validation/`` (commit 49002e7; the planner code of the
-sweeps decides the same with the same weights: golden record and 12 replayed validation
-episodes, commit 5021b04). Counts every episode. Writes ``compare.md`` beside this file.
+file, or in the folders given to :func:`compare` by another script) seed for seed with the
+shipped network's records in ``benchmarks/results/leaderboard_validation/`` (commit
+49002e7; the planner code of the sweeps decides the same with the same weights: golden
+record and 12 replayed validation episodes, commit 5021b04). Counts every episode. Writes
+``compare.md`` beside this file.
 
 Run from the repository root: ``python benchmarks/results/sweeps/stem_office/compare.py``.
 """
 
 import statistics as st
+from collections.abc import Mapping
 from pathlib import Path
 
 from scipy import stats
@@ -40,16 +42,33 @@ def _records(path: Path) -> dict:
 
 def main() -> None:
     """Write compare.md and print it."""
+    compare(NETS, HERE, "# Office networks in closed loop, validation maps 1500-1599", __file__)
+
+
+def compare(
+    networks: Mapping[str, str],
+    here: Path,
+    title: str,
+    script: str,
+    dirs: Mapping[str, Path] | None = None,
+) -> None:
+    """Write ``here/compare.md`` for ``networks`` (name: description) and print it.
+
+    The sweeps of network ``name`` are the folders ``<dir>/<name>_lsa_lsp`` and
+    ``<dir>/<name>_mrlsp``, ``<dir>`` being ``dirs[name]`` or ``here``; ``"shipped"`` is
+    the validation leaderboard's records.
+    """
     base = _records(BASE)
     known = {s: r["cost_m"] for (p, k, s), r in base.items() if p == "known_map" and k == 1}
     optimistic = {(k, s): r["cost_m"] for (p, k, s), r in base.items() if p == "optimistic"}
     nets = {"shipped": {(p, k, s): r for (p, k, s), r in base.items()}}
-    for name in NETS:
+    descriptions = {"shipped": NETS["shipped"], **networks}
+    for name in networks:
         if name == "shipped":
             continue
         recs = {}
         for planner in ("lsa_lsp", "mrlsp"):
-            folder = HERE / f"{name}_{planner}"
+            folder = (dirs or {}).get(name, here) / f"{name}_{planner}"
             if (folder / "results.jsonl").exists():
                 for (p, k, s), r in _records(folder / "results.jsonl").items():
                     if not p.startswith("known_map"):
@@ -57,10 +76,11 @@ def main() -> None:
         if recs:
             nets[name] = recs
     seeds = sorted(known)
+    made_by = Path(script).resolve().relative_to(HERE.parents[3])
     lines = [
-        "# Office networks in closed loop, validation maps 1500-1599",
+        title,
         "",
-        "Made by `python benchmarks/results/sweeps/stem_office/compare.py` (module docstring).",
+        f"Made by `python {made_by}` (module docstring).",
         "Every episode counts (a failed one is charged its elapsed distance); known map",
         f"{st.mean(known.values()):.1f} m, optimistic"
         + " / ".join(f" {st.mean(optimistic[(k, s)] for s in seeds):.1f}" for k in (1, 2, 3))
@@ -68,7 +88,7 @@ def main() -> None:
         "",
         "Networks:",
         "",
-        *[f"- `{n}`: {NETS[n]}" for n in nets],
+        *[f"- `{n}`: {descriptions[n]}" for n in nets],
         "",
         "| planner | robots | network | mean [m] | median [m] | failures | > 4x known map (seeds)"
         " | worst ratio | vs shipped: better / worse | paired p |",
@@ -113,7 +133,7 @@ def main() -> None:
             opt = st.mean(optimistic[(k, s)] for s in seeds)
             cells.append(f"{100 * (1 - m / min(lsa, opt)):.1f}%")
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
-    atomic_write_text(HERE / "compare.md", "\n".join(lines) + "\n")
+    atomic_write_text(here / "compare.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
