@@ -62,8 +62,8 @@ def test_map_context_matches_a_per_pixel_reference(robot, point, scale):
     known[12, 14] = 1
     crop = features.map_context(known, robot, [point], size=12, scales=(scale,))
     assert crop.shape == (1, 12, 12, 2) and crop.dtype == np.uint8
-    # warpAffine interpolates in fixed point (1/32 of a pixel): a count or two of 255.
-    assert np.abs(crop[0].astype(float) - _slow_crop(known, robot, point, 12, scale)).max() <= 3
+    # One-channel float warps interpolate exactly; 1 of 255 allows a rounding at .5.
+    assert np.abs(crop[0].astype(float) - _slow_crop(known, robot, point, 12, scale)).max() <= 1
 
 
 def test_map_context_is_in_the_view_frame():

@@ -103,13 +103,19 @@ def subgoal_inputs(
     return images, positions
 
 
-def _block_mean(plane: np.ndarray, scale: int) -> np.ndarray:
-    """Mean of each ``scale x scale`` block (the map padded with zeros to a multiple)."""
+def _block_means(plane: np.ndarray, scale: int) -> np.ndarray:
+    """Mean of each ``scale x scale`` block of ``plane`` (padded with zeros to a multiple).
+
+    Area interpolation by an integer factor is the block mean.
+    """
     rows, cols = plane.shape
-    padded = np.zeros((-(-rows // scale) * scale, -(-cols // scale) * scale), np.float32)
-    padded[:rows, :cols] = plane
-    shape = (padded.shape[0] // scale, scale, padded.shape[1] // scale, scale)
-    return padded.reshape(shape).mean(axis=(1, 3))
+    pad = (-rows % scale, -cols % scale)
+    if any(pad):
+        plane = np.pad(plane, ((0, pad[0]), (0, pad[1])))
+    if scale == 1:
+        return plane
+    size = (plane.shape[1] // scale, plane.shape[0] // scale)
+    return cv2.resize(plane, size, interpolation=cv2.INTER_AREA)
 
 
 def map_context(
@@ -152,8 +158,11 @@ def map_context(
         raise ValueError(f"size and scales must be >= 1, got size={size}, scales={scales}")
     size = int(size)
     here = np.asarray(robot_position, dtype=np.float64)
-    planes = [[_block_mean(known == value, int(scale)) for value in (0, 1)] for scale in scales]
-    out = np.zeros((len(points), size, size, 2 * len(scales)), dtype=np.uint8)
+    # One-channel float warps interpolate exactly (OpenCV's multi-channel path rounds
+    # the weights to fixed point), so each plane is warped on its own.
+    values = [(known == value).astype(np.float32) for value in (0, 1)]
+    planes = [[_block_means(v, int(scale)) for v in values] for scale in scales]
+    crops = np.zeros((len(points), size, size, 2 * len(scales)), dtype=np.float32)
     centre = (size - 1) / 2.0
     for j, point in enumerate(points):
         rel = point - here
@@ -170,7 +179,7 @@ def map_context(
                 ]
             )
             for m, plane in enumerate(planes[n]):
-                crop = cv2.warpAffine(
+                crops[j, :, :, 2 * n + m] = cv2.warpAffine(
                     plane,
                     matrix,
                     (size, size),
@@ -178,5 +187,4 @@ def map_context(
                     borderMode=cv2.BORDER_CONSTANT,
                     borderValue=0.0,
                 )
-                out[j, :, :, 2 * n + m] = np.rint(np.clip(crop, 0.0, 1.0) * 255.0)
-    return out
+    return np.rint(np.clip(crops, 0.0, 1.0) * 255.0).astype(np.uint8)
