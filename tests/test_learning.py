@@ -450,3 +450,19 @@ def test_float32_estimates_are_close_to_float64_and_bad_precision_is_refused():
         SubgoalEstimator.load("office", precision="half")
     with pytest.raises(ValueError, match="precision must be one of"):
         SubgoalEstimator(wide.net, precision="bfloat16")
+
+
+def test_model_card_takes_generation_times_only_from_the_weights_own_data(tmp_path):
+    from agents.learning.card import model_card
+    from agents.learning.estimator import shipped_weights
+
+    meta = checkpoint.load_checkpoint(shipped_weights("maze"))[1]["metadata"]
+    if meta["data"].get("generation") is not None:
+        pytest.skip("these weights record their generation time themselves")
+    run = {"wall_s": 600.0, "workers": 3, "maps": 1, "command": "x"}
+    (tmp_path / "maze").mkdir()
+    manifest = tmp_path / "maze" / "manifest.json"
+    for total, shown in ((meta["data"]["samples_total"], True), (1, False)):
+        manifest.write_text(json.dumps({"total_samples": total, "last_run": run}))
+        card = model_card(["maze"], data_root=tmp_path)
+        assert ("10.0 min wall with 3 worker processes" in card) is shown
