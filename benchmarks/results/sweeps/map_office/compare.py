@@ -18,8 +18,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 NETS = {
-    "map_s0": "`office_map_s0.pt`: map context, seed 0 (the shipped network's split)",
-    "map_s1": "`office_map_s1.pt`: map context, seed 1 (another split)",
+    "map_s0": "`office_map_s0.pt`: map context, seed 0 (the split of `s1`); held-out AUC"
+    " 0.988 against 0.984 for `s1`",
+    "map_s1": "`office_map_s1.pt`: map context, seed 1 (another split); held-out AUC 0.978"
+    " against 0.975 for `stem_office/office_stem2_seed1.pt` on that split",
 }
 
 
