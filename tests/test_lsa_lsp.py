@@ -141,13 +141,18 @@ def test_tiny_end_to_end_generate_train_plan(tmp_path):
     b = torch.load(out2, weights_only=True)["sha256"]
     assert a == b
 
+    plays_an_episode(out, robots=1)
+
+
+def plays_an_episode(weights, robots: int) -> None:
+    """LSA-LSP with ``weights`` plays small office map 1002 without an error."""
     spec = EpisodeSpec(
         "office",
         "lsa_lsp",
-        1,
+        robots,
         1002,
         small=True,
-        factory=functools.partial(LSALSPAgent, weights=out),
+        factory=functools.partial(LSALSPAgent, weights=weights),
     )
     record = run_episode(spec)
     assert record["error"] is None, record["error"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import numpy as np
@@ -132,8 +131,7 @@ def test_estimator_takes_crops_exactly_when_its_network_does():
 
 
 def test_map_context_data_trains_a_map_network_that_plans(tmp_path):
-    from agents.lsa_lsp import LSALSPAgent
-    from benchmarks.run import EpisodeSpec, run_episode
+    from tests.test_lsa_lsp import plays_an_episode
 
     small = dict(world="office", small=True, max_cycles=100)
     settings = generate.GenerateSettings(**small, map_context=True)
@@ -161,14 +159,4 @@ def test_map_context_data_trains_a_map_network_that_plans(tmp_path):
         val_fraction=0.5, threads=1), progress=False)  # fmt: skip
     assert SubgoalEstimator.load(out).map_context
 
-    spec = EpisodeSpec(
-        "office",
-        "lsa_lsp",
-        2,
-        1002,
-        small=True,
-        factory=functools.partial(LSALSPAgent, weights=out),
-    )
-    record = run_episode(spec)
-    assert record["error"] is None, record["error"]
-    assert record["steps"] > 0
+    plays_an_episode(out, robots=2)
