@@ -105,7 +105,7 @@ class SubgoalPropertyCache:
             view = problem.view
             closest = np.argmin(problem.to_frontier[:, new], axis=0)
             wants_maps = bool(getattr(self.estimator, "map_context", False))
-            images, positions, maps, order = [], [], [], []
+            images, positions, order, seen_by = [], [], [], []
             for robot in sorted({int(r) for r in closest}):
                 mine = [new[j] for j in np.flatnonzero(closest == robot)]
                 points = np.array([frontiers[k].point for k in mine], dtype=np.int64)
@@ -117,10 +117,12 @@ class SubgoalPropertyCache:
                 )
                 images.append(img)
                 positions.append(pos)
-                if wants_maps:
-                    maps.append(map_context(view.known, view.positions[robot], points))
                 order.extend(mine)
-            extra = (np.concatenate(maps),) if wants_maps else ()
+                seen_by.extend([robot] * len(mine))
+            extra = ()
+            if wants_maps:  # one call: the map's block means are made once per step
+                points = np.array([frontiers[k].point for k in order], dtype=np.int64)
+                extra = (map_context(view.known, view.positions[seen_by], points),)
             prob, success, exploration = self.estimator.estimate(
                 np.concatenate(images), np.concatenate(positions), *extra
             )

@@ -75,6 +75,11 @@ def test_map_context_is_in_the_view_frame():
     turned = np.rot90(known)  # cell (r, c) -> (39 - c, r)
     north = features.map_context(turned, (39 - 12.0, 20.0), [(39 - 20, 20)], 15, (1,))[0]
     np.testing.assert_array_equal(north, east)
+    # Subgoals of several robots in one call: each crop as if alone.
+    both = features.map_context(known, [(20.0, 12.0), (8.0, 25.0)], [(20, 20), (20, 24)], 15, (1,))
+    np.testing.assert_array_equal(both[0], east)
+    alone = features.map_context(known, (8.0, 25.0), [(20, 24)], 15, (1,))[0]
+    np.testing.assert_array_equal(both[1], alone)
     # Outside the map reads as unknown; bad inputs are refused.
     edge = features.map_context(known, (0.0, 0.0), [(0, 39)], size=9, scales=(1,))[0]
     assert edge[:, 5:].max() == 0
@@ -82,6 +87,8 @@ def test_map_context_is_in_the_view_frame():
         features.map_context(known[None], (0, 0), [(1, 1)])
     with pytest.raises(ValueError, match=r"\[k, 2\]"):
         features.map_context(known, (0, 0), [(1, 1, 1)])
+    with pytest.raises(ValueError, match="one per subgoal"):
+        features.map_context(known, [(0, 0)] * 3, [(1, 1), (2, 2)])
     with pytest.raises(ValueError, match="scales"):
         features.map_context(known, (0, 0), [(1, 1)], scales=())
 
@@ -155,8 +162,8 @@ def test_map_context_data_trains_a_map_network_that_plans(tmp_path):
     meta = train.train(tmp_path / "maps", out, settings, progress=False)
     assert meta["training"]["net"]["map_channels"] == 4
     # A network without the map input trains on the same folder, ignoring the crops.
-    train.train(tmp_path / "maps", tmp_path / "plain.pt", train.TrainSettings(epochs=1,
-        val_fraction=0.5, threads=1), progress=False)  # fmt: skip
+    plain_settings = train.TrainSettings(epochs=1, val_fraction=0.5, threads=1)
+    train.train(tmp_path / "maps", tmp_path / "plain.pt", plain_settings, progress=False)
     assert SubgoalEstimator.load(out).map_context
 
     plays_an_episode(out, robots=2)

@@ -24,13 +24,12 @@ from __future__ import annotations
 import copy
 import os
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
 
 from agents.learning.checkpoint import load_checkpoint
-from agents.learning.model import SubgoalNet
+from agents.learning.model import NetConfig, SubgoalNet
 
 __all__ = [
     "COST_DECIMALS",
@@ -90,12 +89,12 @@ def images_to_tensor(
     return x.contiguous()
 
 
-def maps_to_tensor(maps: np.ndarray | torch.Tensor, config: Any) -> torch.Tensor:
+def maps_to_tensor(maps: np.ndarray | torch.Tensor, config: NetConfig) -> torch.Tensor:
     """Convert ``uint8[k, s, s, c]`` map crops to ``float32[k, c, s, s]`` in ``[0, 1]``.
 
     Raises:
         ValueError: the crops do not have the ``map_size`` and ``map_channels`` of
-            ``config`` (a :class:`~agents.learning.model.NetConfig`).
+            ``config``.
     """
     tensor = torch.as_tensor(maps)
     want = (config.map_size, config.map_size, config.map_channels)

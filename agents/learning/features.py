@@ -120,7 +120,7 @@ def _block_means(plane: np.ndarray, scale: int) -> np.ndarray:
 
 def map_context(
     known: np.ndarray,
-    robot_position: np.ndarray,
+    robot_positions: np.ndarray,
     subgoal_points: np.ndarray,
     size: int = MAP_CONTEXT_SIZE,
     scales: tuple[int, ...] = MAP_CONTEXT_SCALES,
@@ -134,7 +134,9 @@ def map_context(
 
     Args:
         known: ``int8[rows, cols]`` the team map (-1 unknown, 0 free, 1 occupied).
-        robot_position: ``(row, col)`` of the robot the subgoals are seen from [cells].
+        robot_positions: ``(row, col)`` of the robot the subgoals are seen from, or
+            ``[k, 2]``, one per subgoal (several robots' subgoals in one call share the
+            map's block means) [cells].
         subgoal_points: ``[k, 2]`` ``(row, col)`` of the subgoals' points [cells].
         size: Side of each crop [pixels].
         scales: Cells per pixel of each pair of channels.
@@ -144,8 +146,9 @@ def map_context(
         fraction under each pixel, times 255.
 
     Raises:
-        ValueError: ``known`` is not 2-D, ``subgoal_points`` not ``[k, 2]``, or ``size``
-            or a scale below 1.
+        ValueError: ``known`` is not 2-D, ``subgoal_points`` not ``[k, 2]``,
+            ``robot_positions`` neither ``(2,)`` nor ``[k, 2]``, or ``size`` or a scale
+            below 1.
     """
     known = np.asarray(known)
     if known.ndim != 2:
@@ -157,7 +160,14 @@ def map_context(
     if int(size) < 1 or not scales or min(int(s) for s in scales) < 1:
         raise ValueError(f"size and scales must be >= 1, got size={size}, scales={scales}")
     size = int(size)
-    here = np.asarray(robot_position, dtype=np.float64)
+    here = np.asarray(robot_positions, dtype=np.float64)
+    if here.shape == (2,):
+        here = np.broadcast_to(here, points.shape)
+    elif here.shape != points.shape:
+        raise ValueError(
+            f"robot_positions must be (row, col) or one per subgoal {points.shape}, "
+            f"got shape {here.shape}"
+        )
     # One-channel float warps interpolate exactly (OpenCV's multi-channel path rounds
     # the weights to fixed point), so each plane is warped on its own.
     values = [(known == value).astype(np.float32) for value in (0, 1)]
@@ -165,7 +175,7 @@ def map_context(
     crops = np.zeros((len(points), size, size, 2 * len(scales)), dtype=np.float32)
     centre = (size - 1) / 2.0
     for j, point in enumerate(points):
-        rel = point - here
+        rel = point - here[j]
         theta = math.atan2(rel[0], rel[1])
         c, s = math.cos(theta), math.sin(theta)
         for n, scale in enumerate(scales):

@@ -85,16 +85,9 @@ SAMPLE_FIELDS: tuple[str, ...] = (
 MAP_FIELD = "maps"
 
 
-def sample_fields(arrays_or_settings: Any) -> tuple[str, ...]:
-    """:data:`SAMPLE_FIELDS`, plus :data:`MAP_FIELD` for map-context data.
-
-    Takes :class:`GenerateSettings` or a shard's ``{name: array}``.
-    """
-    if isinstance(arrays_or_settings, GenerateSettings):
-        has_maps = arrays_or_settings.map_context
-    else:
-        has_maps = MAP_FIELD in arrays_or_settings
-    return (*SAMPLE_FIELDS, MAP_FIELD) if has_maps else SAMPLE_FIELDS
+def sample_fields(map_context: bool) -> tuple[str, ...]:
+    """:data:`SAMPLE_FIELDS`, plus :data:`MAP_FIELD` for data with map crops."""
+    return (*SAMPLE_FIELDS, MAP_FIELD) if map_context else SAMPLE_FIELDS
 
 
 @dataclass(frozen=True)
@@ -215,7 +208,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     world = env.world
     tracker = subgoals.FrontierTracker()
     seen: set[int] = set()
-    rows: dict[str, list[np.ndarray]] = {name: [] for name in sample_fields(settings)}
+    rows: dict[str, list[np.ndarray]] = {name: [] for name in sample_fields(settings.map_context)}
     step = 0
     infos: Mapping[str, Any] = {}
     while env.agents:
@@ -267,7 +260,7 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     env.close()
     last = infos[task.agents[0]] if infos else {}
     cost = last.get("cost_m") if last.get("success") else None  # inf until known
-    out = _stack(rows, settings.image_shape, sample_fields(settings))
+    out = _stack(rows, settings.image_shape, sample_fields(settings.map_context))
     out["episode"] = np.array(
         [
             step,
@@ -321,11 +314,11 @@ def _read_shard(path: Path) -> dict[str, np.ndarray] | None:
     """The shard's arrays, or ``None`` when the file is missing or unreadable."""
     try:
         with np.load(path, allow_pickle=False) as data:
-            names = (*SAMPLE_FIELDS, "episode", *([MAP_FIELD] if MAP_FIELD in data else []))
-            arrays = {name: data[name] for name in names}
+            fields = sample_fields(MAP_FIELD in data)
+            arrays = {name: data[name] for name in (*fields, "episode")}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None  # missing, torn (BadZipFile), or holding pickled objects (ValueError)
-    sizes = {len(arrays[name]) for name in sample_fields(arrays)}
+    sizes = {len(arrays[name]) for name in fields}
     return arrays if len(sizes) == 1 else None
 
 
@@ -490,8 +483,7 @@ def load_shards(
         parts.append(arrays)
     if not parts:
         raise FileNotFoundError(f"{folder} holds no shards")
-    has_maps = bool(manifest.get("settings", {}).get("map_context"))
-    fields = (*SAMPLE_FIELDS, MAP_FIELD) if has_maps else SAMPLE_FIELDS
+    fields = sample_fields(bool(manifest.get("settings", {}).get("map_context")))
     lacking = [s for s, p in zip(wanted, parts, strict=True) if not set(fields) <= set(p)]
     if lacking:
         raise FileNotFoundError(

@@ -34,7 +34,7 @@ import torch
 
 from agents.learning.checkpoint import save_checkpoint
 from agents.learning.estimator import images_to_tensor, maps_to_tensor
-from agents.learning.features import MAP_CONTEXT_SIZE
+from agents.learning.features import MAP_CONTEXT_SCALES, MAP_CONTEXT_SIZE
 from agents.learning.generate import MANIFEST_FILE, MAP_FIELD, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
@@ -413,8 +413,6 @@ def _data_metadata(
 def _net_config(base: NetConfig, stem_stride: int, map_context: bool = False) -> NetConfig:
     """``base`` with ``stem_stride`` (its input enlarged by the same factor) and a map input."""
     if map_context:
-        from agents.learning.features import MAP_CONTEXT_SCALES
-
         base = dataclasses.replace(
             base, map_channels=2 * len(MAP_CONTEXT_SCALES), map_size=MAP_CONTEXT_SIZE
         )
