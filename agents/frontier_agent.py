@@ -86,16 +86,27 @@ class FrontierPlanner:
         assign: The planner's assignment rule (called once or more per step: again
             without the frontiers that turned out to be blocked).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+        inflated_frontiers: Take the frontiers from the known map inflated by
+            ``inflation_radius_cells``, grouped by it (the reference planners' frontiers,
+            :func:`mrlsp_env.subgoals.extract_frontiers`); ``False``: DESIGN.md's.
     """
 
-    def __init__(self, task: TaskInfo, assign: AssignRule, inflation_radius_cells: float) -> None:
+    def __init__(
+        self,
+        task: TaskInfo,
+        assign: AssignRule,
+        inflation_radius_cells: float,
+        inflated_frontiers: bool = False,
+    ) -> None:
         """Start an episode's bookkeeping (a fresh frontier tracker)."""
         from mrlsp_env import subgoals
 
         self.task = task
         self.navigator = Navigator(task, inflation_radius_cells)
         self._assign = assign
-        self._tracker = subgoals.FrontierTracker()
+        self._tracker = subgoals.FrontierTracker(
+            inflation_radius_cells if inflated_frontiers else 0.0
+        )
         self._subgoals = subgoals
         self.blocked: set[int] = set()
         #: Unknown cells that a robot stalled next to without revealing them.
@@ -219,17 +230,25 @@ class FrontierAgent:
             (-1: none); see the module docstring for what else a rule may offer.
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         name: Registry name of the planner.
+        inflated_frontiers: The reference planners' frontiers (:class:`FrontierPlanner`).
     """
 
     name = "frontier"
     uses_true_world = False
 
     def __init__(
-        self, rule: AssignRule, inflation_radius_cells: float = 1.0, name: str | None = None
+        self,
+        rule: AssignRule,
+        inflation_radius_cells: float = 1.0,
+        name: str | None = None,
+        inflated_frontiers: bool = False,
     ) -> None:
         """Store the settings; :meth:`reset` prepares an episode."""
+        if not isinstance(inflated_frontiers, bool):
+            raise TypeError(f"inflated_frontiers must be True or False, got {inflated_frontiers!r}")
         self.rule = rule
         self.inflation_radius_cells = float(inflation_radius_cells)
+        self.inflated_frontiers = inflated_frontiers
         if name is not None:
             self.name = name
         self._planner: FrontierPlanner | None = None
@@ -263,7 +282,9 @@ class FrontierAgent:
         reset = getattr(self.rule, "reset", None)
         if reset is not None:
             reset(task, seed)
-        self._planner = FrontierPlanner(task, self.rule, self.inflation_radius_cells)
+        self._planner = FrontierPlanner(
+            task, self.rule, self.inflation_radius_cells, self.inflated_frontiers
+        )
 
     @property
     def last_assignment(self) -> dict[str, int | None]:

@@ -52,10 +52,17 @@ class NearestFrontierAgent(FrontierAgent):
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
+        inflated_frontiers: The reference planners' frontiers: from the known map inflated
+            by ``inflation_radius_cells``, grouped by it
+            (:func:`mrlsp_env.subgoals.extract_frontiers`).
     """
 
     name = "nearest_frontier"
 
-    def __init__(self, inflation_radius_cells: float = 1.0) -> None:
+    def __init__(
+        self, inflation_radius_cells: float = 1.0, inflated_frontiers: bool = False
+    ) -> None:
         """Assign by :func:`nearest_rule`."""
-        super().__init__(nearest_rule, inflation_radius_cells)
+        super().__init__(
+            nearest_rule, inflation_radius_cells, inflated_frontiers=inflated_frontiers
+        )

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from mrlsp_env import _core
+from mrlsp_env import _core, grid
 from mrlsp_env.checks import ArgumentTypeError, cell_array, int8_grid
 
 __all__ = [
@@ -120,20 +120,33 @@ def frontier_mask(known: np.ndarray) -> np.ndarray:
     return _core.frontier_mask(int8_grid("known", known)).view(np.bool_)
 
 
-def extract_frontiers(known: np.ndarray) -> list[Frontier]:
+def extract_frontiers(known: np.ndarray, inflation_radius: float = 0.0) -> list[Frontier]:
     """Return the frontiers of ``known`` in the raster order of their first cell.
 
     Args:
         known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+        inflation_radius: ``0`` (default): the frontiers of the module docstring.
+            ``> 0`` [cells]: the frontiers the reference planners use (RAIL-group
+            ``lsp.core.get_frontiers`` on the inflated grid, with
+            ``frontier_grouping_inflation_radius`` equal to the inflation radius, as in
+            its MR-LSP scripts): every cell within this distance of a known obstacle
+            counts as an obstacle, so the one- and two-cell gaps the laser leaves
+            between its hits on a wall seen at a grazing angle make no frontier, and
+            frontier cells closer than about twice the radius form one frontier.
 
     Returns:
         The frontiers, with ``id`` equal to their index in the list.
 
     Raises:
         TypeError: ``known`` is not ``int8``.
-        ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
+        ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1, or
+            ``inflation_radius`` is negative or not finite.
     """
-    cells, offsets, centroids, points = _core.extract_frontiers(int8_grid("known", known))
+    known = int8_grid("known", known)
+    radius = _radius(inflation_radius)
+    if radius > 0.0:
+        return _inflated_frontiers(known, radius)
+    cells, offsets, centroids, points = _core.extract_frontiers(known)
     cells.setflags(write=False)
     return [
         Frontier(
@@ -146,12 +159,53 @@ def extract_frontiers(known: np.ndarray) -> list[Frontier]:
     ]
 
 
+def _radius(value: Any) -> float:
+    """``value`` as a finite, non-negative inflation radius [cells]."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ArgumentTypeError(f"inflation_radius must be a number of cells, got {value!r}")
+    radius = float(value)
+    if not np.isfinite(radius) or radius < 0.0:
+        raise ValueError(f"inflation_radius must be finite and >= 0 [cells], got {value!r}")
+    return radius
+
+
+def _inflated_frontiers(known: np.ndarray, radius: float) -> list[Frontier]:
+    """The frontiers of ``known`` with obstacles grown by ``radius``, grouped by it."""
+    inflated = known.copy()
+    inflated[grid.inflate(known == 1, radius)] = 1
+    mask = frontier_mask(inflated)
+    labels, _ = grid.connected_components(grid.inflate(mask, radius), 8)
+    rows, cols = np.nonzero(mask)  # raster order
+    group = labels[rows, cols]
+    # Groups in the raster order of their first frontier cell, cells in raster order.
+    _, first = np.unique(group, return_index=True)
+    frontiers = []
+    for k, start in enumerate(np.sort(first)):
+        pick = group == group[start]
+        cells = np.stack([rows[pick], cols[pick]], axis=1).astype(np.int64)
+        cells.setflags(write=False)
+        centroid = cells.mean(axis=0)
+        nearest = int(np.argmin(((cells - centroid) ** 2).sum(axis=1)))  # first on ties
+        frontiers.append(
+            Frontier(
+                id=k,
+                cells=cells,
+                centroid=(float(centroid[0]), float(centroid[1])),
+                point=(int(cells[nearest, 0]), int(cells[nearest, 1])),
+            )
+        )
+    return frontiers
+
+
 class FrontierTracker:
     """Frontiers with stable ids across map updates.
 
     A frontier keeps its ``id`` while its cell set is the same as in the previous
     update; a new or changed cell set gets the next id of a counter that starts at 0.
     Ids depend only on the sequence of maps (new ones are given in list order).
+
+    Args:
+        inflation_radius: The frontiers' ``inflation_radius`` (:func:`extract_frontiers`).
 
     Example:
         >>> import numpy as np
@@ -165,8 +219,9 @@ class FrontierTracker:
         [2, 1]
     """
 
-    def __init__(self) -> None:
+    def __init__(self, inflation_radius: float = 0.0) -> None:
         """Start with no frontiers and the id counter at 0."""
+        self.inflation_radius = _radius(inflation_radius)
         self._ids: dict[bytes, int] = {}
         self._next_id = 0
 
@@ -189,7 +244,7 @@ class FrontierTracker:
             TypeError: ``known`` is not ``int8``.
             ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
         """
-        frontiers = extract_frontiers(known)
+        frontiers = extract_frontiers(known, self.inflation_radius)
         ids: dict[bytes, int] = {}
         tracked = []
         for frontier in frontiers:

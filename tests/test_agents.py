@@ -309,6 +309,29 @@ def test_frontier_planners_spread_over_hand_built_frontiers(name):
     assert None not in agent.last_assignment.values()
 
 
+@pytest.mark.parametrize("name", ["optimistic", "nearest_frontier"])
+def test_inflated_frontiers_ignore_one_cell_laser_gaps_in_walls(name):
+    # A one-cell gap in each wall beside the robot, the goal below: the plain frontiers
+    # send the robot into a gap (the nearest frontiers; optimistic: the one towards the
+    # goal); the reference's frontiers have only the corridor's ends.
+    known = corridor_map(gaps_cols=(14,), open_ends=True)
+    observations = hand_observations(known, [(10, 14)], goal_cell=(18, 14))
+    plain = make_agent(name)
+    plain.reset(room_task(known.shape))
+    plain.act(observations)
+    gaps = {f.id: f for f in plain._planner.previous_frontiers}
+    assert len(plain.last_candidates) == 4
+    assert gaps[plain.last_assignment["robot_0"]].cells.tolist() in ([[12, 14]], [[8, 14]])
+    inflated = make_agent(name, inflated_frontiers=True)
+    inflated.reset(room_task(known.shape))
+    inflated.act(observations)
+    ends = {f.id: f.cells.tolist() for f in inflated._planner.previous_frontiers}
+    assert sorted(ends.values()) == [[[10, 1]], [[10, 28]]]
+    assert inflated.last_assignment["robot_0"] in ends
+    with pytest.raises(TypeError, match="inflated_frontiers"):
+        make_agent(name, inflated_frontiers=1)
+
+
 @pytest.mark.parametrize("kind", ["office", "maze"])
 def test_optimistic_never_shares_a_frontier_when_there_are_enough(kind):
     checked = []

@@ -419,3 +419,130 @@ def test_bad_input_gives_clear_errors():
     big = subgoals.extract_frontiers(np.pad(known, ((0, 5), (0, 5)), constant_values=-1))
     with pytest.raises(IndexError, match="frontier"):
         subgoals.subgoal_distances(known, [(0, 0)], big, (0, 0))
+
+
+# The reference planners' frontiers: from the inflated map, grouped --------------------
+
+
+def reference_inflated_frontiers(known: np.ndarray, radius: float):
+    """``extract_frontiers(known, radius)`` by its definition, cell by cell.
+
+    Every cell within ``radius`` (Euclidean, between centres) of a known obstacle becomes
+    one; the frontier cells of that map are grouped by the 8-connected components of the
+    cells within ``radius`` of a frontier cell.
+    """
+    rows, cols = known.shape
+    obstacles = np.argwhere(known == 1)
+    inflated = known.copy()
+    for r in range(rows):
+        for c in range(cols):
+            if len(obstacles) and (((obstacles - (r, c)) ** 2).sum(axis=1) <= radius**2).any():
+                inflated[r, c] = 1
+    mask = reference_mask(inflated)
+    cells = np.argwhere(mask)
+    near = np.zeros_like(mask)
+    for r in range(rows):
+        for c in range(cols):
+            near[r, c] = len(cells) > 0 and (((cells - (r, c)) ** 2).sum(axis=1) <= radius**2).any()
+    labels, _ = scipy.ndimage.label(near, structure=np.ones((3, 3)))
+    groups: dict[int, list] = {}
+    for cell in cells:  # raster order
+        groups.setdefault(int(labels[tuple(cell)]), []).append(cell)
+    out = []
+    for members in groups.values():  # dicts keep the order of first cells
+        members = np.array(members)
+        centroid = members.mean(axis=0)
+        point = tuple(int(v) for v in members[np.argmin(((members - centroid) ** 2).sum(axis=1))])
+        out.append((members, centroid, point))
+    return out
+
+
+def check_inflated(known: np.ndarray, radius: float) -> list[subgoals.Frontier]:
+    frontiers = subgoals.extract_frontiers(known, radius)
+    expected = reference_inflated_frontiers(known, radius)
+    assert len(frontiers) == len(expected)
+    for k, (f, (cells, centroid, point)) in enumerate(zip(frontiers, expected, strict=True)):
+        assert f.id == k
+        assert f.cells.dtype == np.int64 and not f.cells.flags.writeable
+        np.testing.assert_array_equal(f.cells, cells)
+        assert f.centroid == pytest.approx(tuple(centroid), abs=1e-12)
+        assert f.point == point
+    return frontiers
+
+
+def test_inflated_frontiers_close_the_laser_gaps_in_a_wall():
+    # A corridor whose bottom wall the laser saw with gaps of 1, 2 and 3 cells (as at a
+    # grazing angle), open to the right.
+    known = parse(
+        """
+        ##################??
+        #.................??
+        #.................??
+        #.................??
+        #.................??
+        ###?###??###???###??
+        """
+    )
+    plain = subgoals.extract_frontiers(known)
+    assert [len(f.cells) for f in plain] == [6, 1, 2, 3]
+    frontiers = check_inflated(known, 1.0)
+    # The 1- and 2-cell gaps are gone; the 3-cell gap keeps its middle cell (as in the
+    # reference: the free cell above it is more than one cell from the wall); the open
+    # end loses its cells in the walls' rows.
+    assert [f.cells.tolist() for f in frontiers] == [[[r, 18] for r in range(1, 5)], [[5, 13]]]
+
+
+def test_inflated_frontiers_group_fragments_a_cell_apart():
+    # An opening seen past one known free cell: two frontiers, one with grouping.
+    known = parse(
+        """
+        ????.????
+        .........
+        """
+    )
+    plain = subgoals.extract_frontiers(known)
+    assert [len(f.cells) for f in plain] == [4, 4]
+    frontiers = check_inflated(known, 1.0)
+    assert [len(f.cells) for f in frontiers] == [8]
+    assert frontiers[0].point == (0, 3)  # nearest the centroid (0, 4), first in raster order
+
+
+@pytest.mark.parametrize("radius", [0.5, 1.0, 1.5, 2.0])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_inflated_frontiers_on_random_maps_against_the_slow_reference(seed, radius):
+    rng = np.random.default_rng(seed)
+    known = rng.choice(np.array([-1, 0, 1], dtype=np.int8), size=(17, 23), p=[0.4, 0.45, 0.15])
+    check_inflated(known, radius)
+
+
+@pytest.mark.parametrize("seed", [1000, 1001])
+def test_inflated_frontiers_of_partially_revealed_offices(seed):
+    _, known = revealed_office(seed, extra_scans=3)
+    frontiers = check_inflated(known, 1.0)
+    plain = subgoals.extract_frontiers(known)
+    assert 0 < len(frontiers) <= len(plain)
+    # Every inflated frontier cell is a frontier cell of the plain map.
+    mask = subgoals.frontier_mask(known)
+    assert all(mask[tuple(c)] for f in frontiers for c in f.cells)
+
+
+def test_radius_zero_is_the_plain_frontiers_and_the_tracker_uses_its_radius():
+    _, known = revealed_office(1002, extra_scans=2)
+    plain = subgoals.extract_frontiers(known)
+    zero = subgoals.extract_frontiers(known, 0.0)
+    assert [f.cells.tolist() for f in zero] == [f.cells.tolist() for f in plain]
+    tracker = subgoals.FrontierTracker(1.0)
+    tracked = tracker.update(known)
+    expected = subgoals.extract_frontiers(known, 1.0)
+    assert [f.cells.tolist() for f in tracked] == [f.cells.tolist() for f in expected]
+    assert [f.id for f in tracker.update(known)] == [f.id for f in tracked]
+
+
+@pytest.mark.parametrize("radius", [-1.0, math.inf, math.nan, "1", True, None])
+def test_bad_inflation_radius_is_refused(radius):
+    known = parse("?..\n...")
+    error = ValueError if isinstance(radius, float) else TypeError
+    with pytest.raises(error, match="inflation_radius"):
+        subgoals.extract_frontiers(known, radius)
+    with pytest.raises(error, match="inflation_radius"):
+        subgoals.FrontierTracker(radius)
