@@ -10,6 +10,21 @@ reached, are dropped; once the goal is seen (known free and reachable through kn
 cells) every robot drives to it; with no frontiers left every robot drives to the goal
 optimistically (through unknown space).
 
+Which frontiers: with ``inflated_frontiers`` (the default of the frontier planners but
+``rl_subgoal``, whose policy was trained on DESIGN.md's) they are the reference planners'
+(RAIL-group ``lsp.core.get_frontiers`` on the inflated grid, grouped by the inflation
+radius, as its MR-LSP scripts set ``frontier_grouping_inflation_radius``;
+:func:`mrlsp_env.subgoals.extract_frontiers`): the known map with obstacles grown by the
+navigation layer's radius, frontier cells within that radius of each other grouped. A
+wall that the laser saw at a grazing angle has unknown gaps of one or two cells between
+its hits; as DESIGN.md's frontiers those gaps are subgoals whose distance to the goal
+runs through the wall, and that inherit the hopeful properties of the frontier they
+split from (maze validation seed 1554, two robots: both drove along a hallway wall
+chasing them, 68.0 m against 37.8 m on the known map). Once no such frontier is left to
+explore, the planner takes DESIGN.md's frontiers of the raw map for the rest of the
+episode, so an opening narrower than the inflation (the small worlds' two-cell gaps
+beside tables) is still explored.
+
 A robot that cannot get any closer to its frontier (the navigation layer's "stay") is
 next to cells of it that its scans do not reveal: unknown cells behind a wall corner,
 which the 8-connected field reaches diagonally between two walls. Those cells (the
@@ -88,7 +103,10 @@ class FrontierPlanner:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         inflated_frontiers: Take the frontiers from the known map inflated by
             ``inflation_radius_cells``, grouped by it (the reference planners' frontiers,
-            :func:`mrlsp_env.subgoals.extract_frontiers`); ``False``: DESIGN.md's.
+            :func:`mrlsp_env.subgoals.extract_frontiers`), until none of them is left to
+            explore; then, for the rest of the episode, DESIGN.md's frontiers of the raw
+            map, which also cover openings narrower than the inflation. ``False``:
+            DESIGN.md's from the start.
     """
 
     def __init__(
@@ -104,9 +122,10 @@ class FrontierPlanner:
         self.task = task
         self.navigator = Navigator(task, inflation_radius_cells)
         self._assign = assign
-        self._tracker = subgoals.FrontierTracker(
-            inflation_radius_cells if inflated_frontiers else 0.0
-        )
+        self._tracker = subgoals.FrontierTracker()
+        #: The frontiers' inflation radius [cells]: the navigation layer's with
+        #: ``inflated_frontiers`` until none of those is left to explore, then 0.
+        self.frontier_radius = float(inflation_radius_cells) if inflated_frontiers else 0.0
         self._subgoals = subgoals
         self.blocked: set[int] = set()
         #: Unknown cells that a robot stalled next to without revealing them.
@@ -152,19 +171,18 @@ class FrontierPlanner:
             targets = [Target.goal(view.goal_cell, through_unknown=False)] * len(view.agents)
             self.last_candidates = ()
             return self._drive(view, targets)
-        frontiers = list(self._tracker.update(view.known))
+        frontiers, to_frontier, to_goal, reachable = self._frontiers(view, self.frontier_radius)
+        if self.frontier_radius > 0 and not any(
+            good and int(f.id) not in self.blocked
+            for f, good in zip(frontiers, reachable, strict=True)
+        ):
+            # No inflated frontier is left to explore: the plain ones from now on, so an
+            # opening narrower than the inflation (a gap beside a table) is explored too.
+            self.frontier_radius = 0.0
+            frontiers, to_frontier, to_goal, reachable = self._frontiers(view, 0.0)
         previous, self.previous_frontiers = self.previous_frontiers, frontiers
         self.blocked &= {int(f.id) for f in frontiers}
         self.dead = {c for c in self.dead if view.known[c] == UNKNOWN}
-        to_frontier = np.zeros((len(view.agents), len(frontiers)))
-        to_goal = np.zeros(len(frontiers))
-        if frontiers:
-            dist = self._subgoals.subgoal_distances(
-                view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
-            )
-            to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
-            to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)
-        reachable = np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
         while True:
             open_ids = np.array([int(f.id) not in self.blocked for f in frontiers], dtype=bool)
             keep = np.flatnonzero(reachable & open_ids)
@@ -200,6 +218,27 @@ class FrontierPlanner:
                 if not near.any() or near.all():
                     _log.debug("frontier %s cannot be approached; blocking it", target.frontier_id)
                     self.blocked.add(int(target.frontier_id))
+
+    def _frontiers(
+        self, view: TeamView, inflation_radius: float
+    ) -> tuple[list[Any], np.ndarray, np.ndarray, np.ndarray]:
+        """This step's frontiers, their distances and which ones a robot and the goal reach.
+
+        ``inflation_radius``: the frontiers' radius. Returns the
+        frontiers, ``float64[n, m]`` robot -> frontier and ``float64[m]`` frontier -> goal
+        distances [cells], and ``bool[m]``.
+        """
+        frontiers = list(self._tracker.update(view.known, inflation_radius))
+        to_frontier = np.zeros((len(view.agents), len(frontiers)))
+        to_goal = np.zeros(len(frontiers))
+        if frontiers:
+            dist = self._subgoals.subgoal_distances(
+                view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
+            )
+            to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
+            to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)
+        reachable = np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
+        return frontiers, to_frontier, to_goal, reachable
 
     def _live_cells(self, frontier: Any) -> np.ndarray:
         """``int64[k, 2]``: the frontier's cells that are not dead (all if none are)."""

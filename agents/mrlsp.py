@@ -207,9 +207,10 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: Subgoals the search plans over (ref 7).
         max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers: from the known map inflated
-            by ``inflation_radius_cells``, grouped by it
-            (:func:`mrlsp_env.subgoals.extract_frontiers`).
+        inflated_frontiers: The reference planners' frontiers (default): from the known
+            map inflated by ``inflation_radius_cells``, grouped by it, so gaps the laser
+            leaves in walls make none (:func:`mrlsp_env.subgoals.extract_frontiers`);
+            ``False``: DESIGN.md's frontiers of the raw known map.
         estimator: An estimator object instead of loading ``weights`` (tests).
         correct_low_prob: The low-probability correction, for the LSP step and for the
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
@@ -235,7 +236,7 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: int = 7,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = False,
+        inflated_frontiers: bool = True,
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,

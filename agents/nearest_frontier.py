@@ -52,15 +52,16 @@ class NearestFrontierAgent(FrontierAgent):
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers: from the known map inflated
-            by ``inflation_radius_cells``, grouped by it
-            (:func:`mrlsp_env.subgoals.extract_frontiers`).
+        inflated_frontiers: The reference planners' frontiers (default): from the known
+            map inflated by ``inflation_radius_cells``, grouped by it, so gaps the laser
+            leaves in walls make none (:func:`mrlsp_env.subgoals.extract_frontiers`);
+            ``False``: DESIGN.md's frontiers of the raw known map.
     """
 
     name = "nearest_frontier"
 
     def __init__(
-        self, inflation_radius_cells: float = 1.0, inflated_frontiers: bool = False
+        self, inflation_radius_cells: float = 1.0, inflated_frontiers: bool = True
     ) -> None:
         """Assign by :func:`nearest_rule`."""
         super().__init__(

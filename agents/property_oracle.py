@@ -141,7 +141,12 @@ class PropertyOracleAgent(FrontierAgent):
         self.oracle = oracle
         self.oracle_weight = float(oracle_weight)
         base = _BASES[planner](**settings)
-        super().__init__(base.rule, base.inflation_radius_cells, name=f"{planner}_oracle")
+        super().__init__(
+            base.rule,
+            base.inflation_radius_cells,
+            name=f"{planner}_oracle",
+            inflated_frontiers=base.inflated_frontiers,
+        )
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:
         """Start an episode on ``world`` (required: the labels come from the true map)."""

@@ -178,12 +178,17 @@ def _inflated_frontiers(known: np.ndarray, radius: float) -> list[Frontier]:
     rows, cols = np.nonzero(mask)  # raster order
     group = labels[rows, cols]
     # Groups in the raster order of their first frontier cell, cells in raster order.
-    _, first = np.unique(group, return_index=True)
+    _, first, inverse = np.unique(group, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    key = rank[inverse]
+    order = np.argsort(key, kind="stable")
+    all_cells = np.stack([rows[order], cols[order]], axis=1).astype(np.int64)
+    all_cells.setflags(write=False)
+    ends = np.cumsum(np.bincount(key, minlength=len(first)))
     frontiers = []
-    for k, start in enumerate(np.sort(first)):
-        pick = group == group[start]
-        cells = np.stack([rows[pick], cols[pick]], axis=1).astype(np.int64)
-        cells.setflags(write=False)
+    for k, end in enumerate(ends):
+        cells = all_cells[(ends[k - 1] if k else 0) : end]
         centroid = cells.mean(axis=0)
         nearest = int(np.argmin(((cells - centroid) ** 2).sum(axis=1)))  # first on ties
         frontiers.append(
@@ -230,11 +235,13 @@ class FrontierTracker:
         """The id the next new frontier will get."""
         return self._next_id
 
-    def update(self, known: np.ndarray) -> list[Frontier]:
+    def update(self, known: np.ndarray, inflation_radius: float | None = None) -> list[Frontier]:
         """Return the frontiers of ``known``, in raster order, with stable ids.
 
         Args:
             known: ``int8[rows, cols]`` known map, -1 unknown, 0 free, 1 occupied.
+            inflation_radius: The frontiers' radius this time (``None``: the tracker's).
+                Ids stay unique; a cell set keeps its id from the previous update only.
 
         Returns:
             The frontiers; ``id`` is kept from the previous update for each unchanged
@@ -244,7 +251,8 @@ class FrontierTracker:
             TypeError: ``known`` is not ``int8``.
             ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
         """
-        frontiers = extract_frontiers(known, self.inflation_radius)
+        radius = self.inflation_radius if inflation_radius is None else inflation_radius
+        frontiers = extract_frontiers(known, radius)
         ids: dict[bytes, int] = {}
         tracked = []
         for frontier in frontiers:

@@ -293,7 +293,9 @@ def hand_observations(known, cells, goal_cell, res=0.5):
 def test_frontier_planners_spread_over_hand_built_frontiers(name):
     known = corridor_map()
     cells = [(10, 14), (10, 14), (10, 15)]
-    agent = make_agent(name)
+    # The gaps are one cell wide: DESIGN.md's plain frontiers (the default frontiers
+    # drop them, test_inflated_frontiers_ignore_one_cell_laser_gaps_in_walls).
+    agent = make_agent(name, inflated_frontiers=False)
     agent.reset(room_task(known.shape, 3))
     actions = agent.act(hand_observations(known, cells, goal_cell=(2, 15)))
     assert len(agent.last_candidates) == 8
@@ -313,16 +315,16 @@ def test_frontier_planners_spread_over_hand_built_frontiers(name):
 def test_inflated_frontiers_ignore_one_cell_laser_gaps_in_walls(name):
     # A one-cell gap in each wall beside the robot, the goal below: the plain frontiers
     # send the robot into a gap (the nearest frontiers; optimistic: the one towards the
-    # goal); the reference's frontiers have only the corridor's ends.
+    # goal); the reference's frontiers, the default, have only the corridor's ends.
     known = corridor_map(gaps_cols=(14,), open_ends=True)
     observations = hand_observations(known, [(10, 14)], goal_cell=(18, 14))
-    plain = make_agent(name)
+    plain = make_agent(name, inflated_frontiers=False)
     plain.reset(room_task(known.shape))
     plain.act(observations)
     gaps = {f.id: f for f in plain._planner.previous_frontiers}
     assert len(plain.last_candidates) == 4
     assert gaps[plain.last_assignment["robot_0"]].cells.tolist() in ([[12, 14]], [[8, 14]])
-    inflated = make_agent(name, inflated_frontiers=True)
+    inflated = make_agent(name)  # the default
     inflated.reset(room_task(known.shape))
     inflated.act(observations)
     ends = {f.id: f.cells.tolist() for f in inflated._planner.previous_frontiers}

@@ -99,14 +99,13 @@ def test_with_true_p_s_the_robot_only_heads_for_frontiers_that_lead_to_the_goal(
     task = TaskInfo.from_env(env)
     agent = PropertyOracleAgent("lsa_lsp", "P_S", estimator=ConstantEstimator())
     agent.reset(task, world=env.world, seed=seed)
-    tracker = subgoals.FrontierTracker()  # the planner's ids: same maps, same order
     checked = 0
     infos: dict = {}
     while env.agents:
         actions = agent.act(observations)
         target = agent.last_assignment[task.agents[0]]
         view = team_view(observations, task)
-        frontiers = list(tracker.update(view.known))
+        frontiers = list(agent._planner.previous_frontiers)  # the planner's, this step
         if target is not None:
             mine = [f for f in frontiers if int(f.id) == target]
             if mine:  # the tracker's frontier of this step

@@ -168,9 +168,15 @@ class GenerateSettings:
         """A fresh instance of the driving planner."""
         from agents.registry import make_agent
 
+        # The samples are of DESIGN.md's frontiers of the raw known map (the tracker of
+        # generate_map), and the driver plans over the same frontiers, as when the
+        # shipped weights' data was made; the planners' default is the reference's
+        # inflated, grouped frontiers, a subset of these cells.
         if self.driver in LEARNED_DRIVERS:
-            return make_agent(self.driver, weights=self.driver_weights or self.world)
-        return make_agent(self.driver)
+            return make_agent(
+                self.driver, weights=self.driver_weights or self.world, inflated_frontiers=False
+            )
+        return make_agent(self.driver, inflated_frontiers=False)
 
 
 def _make_env(settings: GenerateSettings) -> Any:
