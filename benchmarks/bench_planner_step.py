@@ -6,8 +6,9 @@ Run::
 
 Issue 15 allows its changes at most 20% more planner time per step: the rules that hold
 a learned planner's course (near-tie tolerance, commitment, frontier lineage, the ``R_E``
-floor, the limit-cycle watchdog, :mod:`agents.commitment`; the view weight) and float64
-network inference (:class:`agents.learning.estimator.SubgoalEstimator`). Times from
+floor, the limit-cycle watchdog, :mod:`agents.commitment`; the view weight), float64
+network inference (:class:`agents.learning.estimator.SubgoalEstimator`) and the reference
+planners' inflated, grouped frontiers (``inflated_frontiers``). Times from
 different episodes would mix in how the episodes differ, so three planners here see the
 *same* observations: in every step of an episode driven by the default planner
 ("holding"), the same planner with the rules off ("reference": :data:`REFERENCE_RULE`)
@@ -43,8 +44,10 @@ from mrlsp_env.seeds import parse_seeds
 
 RESULTS = RESULTS_DIR
 
-#: The rules off: the decisions of the first-wave planners (low-probability correction on).
+#: The rules off: the decisions of the first-wave planners (low-probability correction on),
+#: over DESIGN.md's frontiers of the raw map, as the first wave took them.
 REFERENCE_RULE: dict[str, Any] = {
+    "inflated_frontiers": False,
     "tie_tolerance": None,
     "commit_margin": None,
     "lineage": False,
@@ -139,8 +142,9 @@ def _markdown(result: dict[str, Any]) -> str:
         "",
         "Three planners act on the same observations every step (module docstring of "
         "`benchmarks/bench_planner_step.py`): *now* (the defaults: course-holding rules, "
-        "float64 inference), *rules off* (float64) and *first wave* (rules off, float32 "
-        "inference). Ratios are total times over the same steps. Issue 15's limit: "
+        "the reference's inflated frontiers, float64 inference), *rules off* (DESIGN.md's "
+        "frontiers, float64) and *first wave* (rules off, float32 inference). Ratios are "
+        "total times over the same steps. Issue 15's limit: "
         f"now / first wave <= {result['limit']:.2f}.",
         "",
         "| world | planner | robots | steps | now, mean (median) [ms] "
