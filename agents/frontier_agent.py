@@ -222,11 +222,12 @@ class FrontierPlanner:
     def _frontiers(
         self, view: TeamView, inflation_radius: float
     ) -> tuple[list[Any], np.ndarray, np.ndarray, np.ndarray]:
-        """This step's frontiers, their distances and which ones a robot and the goal reach.
+        """This step's frontiers of ``inflation_radius``, their distances, which ones count.
 
-        ``inflation_radius``: the frontiers' radius. Returns the
-        frontiers, ``float64[n, m]`` robot -> frontier and ``float64[m]`` frontier -> goal
-        distances [cells], and ``bool[m]``.
+        Returns:
+            The ``m`` frontiers (stable ids), ``float64[n, m]`` robot -> frontier and
+            ``float64[m]`` frontier -> goal distances [cells], and ``bool[m]``: some robot
+            reaches the frontier and the goal is reachable from it.
         """
         frontiers = list(self._tracker.update(view.known, inflation_radius))
         to_frontier = np.zeros((len(view.agents), len(frontiers)))
