@@ -10,20 +10,18 @@ reached, are dropped; once the goal is seen (known free and reachable through kn
 cells) every robot drives to it; with no frontiers left every robot drives to the goal
 optimistically (through unknown space).
 
-Which frontiers: with ``inflated_frontiers`` (the default of the frontier planners but
-``rl_subgoal``, whose policy was trained on DESIGN.md's) they are the reference planners'
-(RAIL-group ``lsp.core.get_frontiers`` on the inflated grid, grouped by the inflation
-radius, as its MR-LSP scripts set ``frontier_grouping_inflation_radius``;
-:func:`mrlsp_env.subgoals.extract_frontiers`): the known map with obstacles grown by the
-navigation layer's radius, frontier cells within that radius of each other grouped. A
-wall that the laser saw at a grazing angle has unknown gaps of one or two cells between
-its hits; as DESIGN.md's frontiers those gaps are subgoals whose distance to the goal
-runs through the wall, and that inherit the hopeful properties of the frontier they
-split from (maze validation seed 1554, two robots: both drove along a hallway wall
-chasing them, 68.0 m against 37.8 m on the known map). Once no such frontier is left to
-explore, the planner takes DESIGN.md's frontiers of the raw map for the rest of the
-episode, so an opening narrower than the inflation (the small worlds' two-cell gaps
-beside tables) is still explored.
+Which frontiers: DESIGN.md's by default. With ``inflated_frontiers`` they are the reference
+planners' (RAIL-group ``lsp.core.get_frontiers`` on the inflated grid, grouped by the
+inflation radius, as its MR-LSP scripts set ``frontier_grouping_inflation_radius``, or not
+grouped with ``frontier_grouping=False``; :func:`mrlsp_env.subgoals.extract_frontiers`):
+the known map with obstacles grown by the navigation layer's radius. A wall that the laser
+saw at a grazing angle has unknown gaps of one or two cells between its hits; as DESIGN.md's
+frontiers those gaps are subgoals whose distance to the goal runs through the wall, and that
+inherit the hopeful properties of the frontier they split from (maze validation seed 1554,
+two robots: both drove along a hallway wall chasing them, 68.0 m against 37.8 m on the
+known map). Once no such frontier is left to explore, the planner takes DESIGN.md's
+frontiers of the raw map for the rest of the episode, so an opening narrower than the
+inflation (the small worlds' two-cell gaps beside tables) is still explored.
 
 A robot that cannot get any closer to its frontier (the navigation layer's "stay") is
 next to cells of it that its scans do not reveal: unknown cells behind a wall corner,
@@ -107,6 +105,8 @@ class FrontierPlanner:
             explore; then, for the rest of the episode, DESIGN.md's frontiers of the raw
             map, which also cover openings narrower than the inflation. ``False``:
             DESIGN.md's from the start.
+        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
+            radius (the reference); ``False``: the inflated map's 8-connected components.
     """
 
     def __init__(
@@ -115,6 +115,7 @@ class FrontierPlanner:
         assign: AssignRule,
         inflation_radius_cells: float,
         inflated_frontiers: bool = False,
+        frontier_grouping: bool = True,
     ) -> None:
         """Start an episode's bookkeeping (a fresh frontier tracker)."""
         from mrlsp_env import subgoals
@@ -122,7 +123,7 @@ class FrontierPlanner:
         self.task = task
         self.navigator = Navigator(task, inflation_radius_cells)
         self._assign = assign
-        self._tracker = subgoals.FrontierTracker()
+        self._tracker = subgoals.FrontierTracker(group_radius=None if frontier_grouping else 0.0)
         #: The frontiers' inflation radius [cells]: the navigation layer's with
         #: ``inflated_frontiers`` until none of those is left to explore, then 0.
         self.frontier_radius = float(inflation_radius_cells) if inflated_frontiers else 0.0
@@ -271,6 +272,7 @@ class FrontierAgent:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         name: Registry name of the planner.
         inflated_frontiers: The reference planners' frontiers (:class:`FrontierPlanner`).
+        frontier_grouping: Group them (:class:`FrontierPlanner`).
     """
 
     name = "frontier"
@@ -282,13 +284,19 @@ class FrontierAgent:
         inflation_radius_cells: float = 1.0,
         name: str | None = None,
         inflated_frontiers: bool = False,
+        frontier_grouping: bool = True,
     ) -> None:
         """Store the settings; :meth:`reset` prepares an episode."""
-        if not isinstance(inflated_frontiers, bool):
-            raise TypeError(f"inflated_frontiers must be True or False, got {inflated_frontiers!r}")
+        for label, value in (
+            ("inflated_frontiers", inflated_frontiers),
+            ("frontier_grouping", frontier_grouping),
+        ):
+            if not isinstance(value, bool):
+                raise TypeError(f"{label} must be True or False, got {value!r}")
         self.rule = rule
         self.inflation_radius_cells = float(inflation_radius_cells)
         self.inflated_frontiers = inflated_frontiers
+        self.frontier_grouping = frontier_grouping
         if name is not None:
             self.name = name
         self._planner: FrontierPlanner | None = None
@@ -323,7 +331,11 @@ class FrontierAgent:
         if reset is not None:
             reset(task, seed)
         self._planner = FrontierPlanner(
-            task, self.rule, self.inflation_radius_cells, self.inflated_frontiers
+            task,
+            self.rule,
+            self.inflation_radius_cells,
+            self.inflated_frontiers,
+            self.frontier_grouping,
         )
 
     @property

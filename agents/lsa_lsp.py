@@ -75,10 +75,12 @@ class LSALSPAgent(FrontierAgent):
             to use the shipped weights of the task's ``world_kind``.
         max_subgoals: Most subgoals in the LSP search (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default): from the known
-            map inflated by ``inflation_radius_cells``, grouped by it, so gaps the laser
-            leaves in walls make none (:func:`mrlsp_env.subgoals.extract_frontiers`);
-            ``False``: DESIGN.md's frontiers of the raw known map.
+        inflated_frontiers: The reference planners' frontiers: from the known map
+            inflated by ``inflation_radius_cells``, so gaps the laser leaves in walls make
+            none (:func:`mrlsp_env.subgoals.extract_frontiers`); ``False`` (default):
+            DESIGN.md's frontiers of the raw known map.
+        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
+            radius, as the reference (default); ``False``: no grouping.
         estimator: An estimator object to use instead of loading ``weights`` (tests).
         **settings: The other settings of :class:`~agents.learned.LearnedRule`
             (``correct_low_prob``, ``tie_tolerance``, ``commit_margin``,
@@ -93,7 +95,8 @@ class LSALSPAgent(FrontierAgent):
         weights: str | os.PathLike[str] | None = None,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = True,
+        inflated_frontiers: bool = False,
+        frontier_grouping: bool = True,
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
@@ -108,4 +111,9 @@ class LSALSPAgent(FrontierAgent):
     ) -> None:
         """Build the learned rule with LSA-LSP's choice."""
         rule = LearnedRule.from_arguments(LSPChoice(), type(self).__name__, locals())
-        super().__init__(rule, inflation_radius_cells, inflated_frontiers=inflated_frontiers)
+        super().__init__(
+            rule,
+            inflation_radius_cells,
+            inflated_frontiers=inflated_frontiers,
+            frontier_grouping=frontier_grouping,
+        )

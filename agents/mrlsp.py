@@ -207,10 +207,12 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: Subgoals the search plans over (ref 7).
         max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default): from the known
-            map inflated by ``inflation_radius_cells``, grouped by it, so gaps the laser
-            leaves in walls make none (:func:`mrlsp_env.subgoals.extract_frontiers`);
-            ``False``: DESIGN.md's frontiers of the raw known map.
+        inflated_frontiers: The reference planners' frontiers: from the known map
+            inflated by ``inflation_radius_cells``, so gaps the laser leaves in walls make
+            none (:func:`mrlsp_env.subgoals.extract_frontiers`); ``False`` (default):
+            DESIGN.md's frontiers of the raw known map.
+        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
+            radius, as the reference (default); ``False``: no grouping.
         estimator: An estimator object instead of loading ``weights`` (tests).
         correct_low_prob: The low-probability correction, for the LSP step and for the
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
@@ -236,7 +238,8 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: int = 7,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = True,
+        inflated_frontiers: bool = False,
+        frontier_grouping: bool = True,
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,
@@ -252,4 +255,9 @@ class MRLSPAgent(FrontierAgent):
         """Build the learned rule with MR-LSP's choice."""
         choice = MRLSPChoice(samples, exploration, max_planning_subgoals)
         rule = LearnedRule.from_arguments(choice, type(self).__name__, locals())
-        super().__init__(rule, inflation_radius_cells, inflated_frontiers=inflated_frontiers)
+        super().__init__(
+            rule,
+            inflation_radius_cells,
+            inflated_frontiers=inflated_frontiers,
+            frontier_grouping=frontier_grouping,
+        )

@@ -52,18 +52,26 @@ class NearestFrontierAgent(FrontierAgent):
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default): from the known
-            map inflated by ``inflation_radius_cells``, grouped by it, so gaps the laser
-            leaves in walls make none (:func:`mrlsp_env.subgoals.extract_frontiers`);
-            ``False``: DESIGN.md's frontiers of the raw known map.
+        inflated_frontiers: The reference planners' frontiers: from the known map
+            inflated by ``inflation_radius_cells``, so gaps the laser leaves in walls make
+            none (:func:`mrlsp_env.subgoals.extract_frontiers`); ``False`` (default):
+            DESIGN.md's frontiers of the raw known map.
+        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
+            radius, as the reference (default); ``False``: no grouping.
     """
 
     name = "nearest_frontier"
 
     def __init__(
-        self, inflation_radius_cells: float = 1.0, inflated_frontiers: bool = True
+        self,
+        inflation_radius_cells: float = 1.0,
+        inflated_frontiers: bool = False,
+        frontier_grouping: bool = True,
     ) -> None:
         """Assign by :func:`nearest_rule`."""
         super().__init__(
-            nearest_rule, inflation_radius_cells, inflated_frontiers=inflated_frontiers
+            nearest_rule,
+            inflation_radius_cells,
+            inflated_frontiers=inflated_frontiers,
+            frontier_grouping=frontier_grouping,
         )

@@ -146,6 +146,7 @@ class PropertyOracleAgent(FrontierAgent):
             base.inflation_radius_cells,
             name=f"{planner}_oracle",
             inflated_frontiers=base.inflated_frontiers,
+            frontier_grouping=base.frontier_grouping,
         )
 
     def reset(self, task: TaskInfo, world: World | None = None, seed: int | None = None) -> None:

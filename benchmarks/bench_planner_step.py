@@ -6,9 +6,9 @@ Run::
 
 Issue 15 allows its changes at most 20% more planner time per step: the rules that hold
 a learned planner's course (near-tie tolerance, commitment, frontier lineage, the ``R_E``
-floor, the limit-cycle watchdog, :mod:`agents.commitment`; the view weight), float64
-network inference (:class:`agents.learning.estimator.SubgoalEstimator`) and the reference
-planners' inflated, grouped frontiers (``inflated_frontiers``). Times from
+floor, the limit-cycle watchdog, :mod:`agents.commitment`; the view weight) and float64
+network inference (:class:`agents.learning.estimator.SubgoalEstimator`), and whatever
+frontiers the defaults take (the first wave's are DESIGN.md's). Times from
 different episodes would mix in how the episodes differ, so three planners here see the
 *same* observations: in every step of an episode driven by the default planner
 ("holding"), the same planner with the rules off ("reference": :data:`REFERENCE_RULE`)
@@ -142,9 +142,9 @@ def _markdown(result: dict[str, Any]) -> str:
         "",
         "Three planners act on the same observations every step (module docstring of "
         "`benchmarks/bench_planner_step.py`): *now* (the defaults: course-holding rules, "
-        "the reference's inflated frontiers, float64 inference), *rules off* (DESIGN.md's "
-        "frontiers, float64) and *first wave* (rules off, float32 inference). Ratios are "
-        "total times over the same steps. Issue 15's limit: "
+        "float64 inference), *rules off* (DESIGN.md's frontiers, float64) and *first wave* "
+        "(rules off, float32 inference). Ratios are total times over the same steps. "
+        "Issue 15's limit: "
         f"now / first wave <= {result['limit']:.2f}.",
         "",
         "| world | planner | robots | steps | now, mean (median) [ms] "

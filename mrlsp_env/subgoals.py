@@ -120,7 +120,9 @@ def frontier_mask(known: np.ndarray) -> np.ndarray:
     return _core.frontier_mask(int8_grid("known", known)).view(np.bool_)
 
 
-def extract_frontiers(known: np.ndarray, inflation_radius: float = 0.0) -> list[Frontier]:
+def extract_frontiers(
+    known: np.ndarray, inflation_radius: float = 0.0, group_radius: float | None = None
+) -> list[Frontier]:
     """Return the frontiers of ``known`` in the raster order of their first cell.
 
     Args:
@@ -132,7 +134,10 @@ def extract_frontiers(known: np.ndarray, inflation_radius: float = 0.0) -> list[
             its MR-LSP scripts): every cell within this distance of a known obstacle
             counts as an obstacle, so the one- and two-cell gaps the laser leaves
             between its hits on a wall seen at a grazing angle make no frontier, and
-            frontier cells closer than about twice the radius form one frontier.
+            frontier cells closer than about twice ``group_radius`` form one frontier.
+        group_radius: With ``inflation_radius > 0``: the grouping radius [cells];
+            ``None`` (default): the inflation radius, as the reference; ``0``: no
+            grouping (the 8-connected components of the inflated map's frontier cells).
 
     Returns:
         The frontiers, with ``id`` equal to their index in the list.
@@ -144,8 +149,12 @@ def extract_frontiers(known: np.ndarray, inflation_radius: float = 0.0) -> list[
     """
     known = int8_grid("known", known)
     radius = _radius(inflation_radius)
+    group = radius if group_radius is None else _radius(group_radius, "group_radius")
     if radius > 0.0:
-        return _inflated_frontiers(known, radius)
+        if group > 0.0:
+            return _inflated_frontiers(known, radius, group)
+        known = known.copy()
+        known[grid.inflate(known == 1, radius)] = 1
     cells, offsets, centroids, points = _core.extract_frontiers(known)
     cells.setflags(write=False)
     return [
@@ -159,22 +168,22 @@ def extract_frontiers(known: np.ndarray, inflation_radius: float = 0.0) -> list[
     ]
 
 
-def _radius(value: Any) -> float:
-    """``value`` as a finite, non-negative inflation radius [cells]."""
+def _radius(value: Any, name: str = "inflation_radius") -> float:
+    """``value`` as a finite, non-negative radius [cells]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ArgumentTypeError(f"inflation_radius must be a number of cells, got {value!r}")
+        raise ArgumentTypeError(f"{name} must be a number of cells, got {value!r}")
     radius = float(value)
     if not np.isfinite(radius) or radius < 0.0:
-        raise ValueError(f"inflation_radius must be finite and >= 0 [cells], got {value!r}")
+        raise ValueError(f"{name} must be finite and >= 0 [cells], got {value!r}")
     return radius
 
 
-def _inflated_frontiers(known: np.ndarray, radius: float) -> list[Frontier]:
-    """The frontiers of ``known`` with obstacles grown by ``radius``, grouped by it."""
+def _inflated_frontiers(known: np.ndarray, radius: float, group: float) -> list[Frontier]:
+    """The frontiers of ``known`` with obstacles grown by ``radius``, grouped by ``group``."""
     inflated = known.copy()
     inflated[grid.inflate(known == 1, radius)] = 1
     mask = frontier_mask(inflated)
-    labels, _ = grid.connected_components(grid.inflate(mask, radius), 8)
+    labels, _ = grid.connected_components(grid.inflate(mask, group), 8)
     rows, cols = np.nonzero(mask)  # raster order
     group = labels[rows, cols]
     # Groups in the raster order of their first frontier cell, cells in raster order.
@@ -211,6 +220,7 @@ class FrontierTracker:
 
     Args:
         inflation_radius: The frontiers' ``inflation_radius`` (:func:`extract_frontiers`).
+        group_radius: Their ``group_radius``.
 
     Example:
         >>> import numpy as np
@@ -224,9 +234,10 @@ class FrontierTracker:
         [2, 1]
     """
 
-    def __init__(self, inflation_radius: float = 0.0) -> None:
+    def __init__(self, inflation_radius: float = 0.0, group_radius: float | None = None) -> None:
         """Start with no frontiers and the id counter at 0."""
         self.inflation_radius = _radius(inflation_radius)
+        self.group_radius = None if group_radius is None else _radius(group_radius, "group_radius")
         self._ids: dict[bytes, int] = {}
         self._next_id = 0
 
@@ -252,7 +263,7 @@ class FrontierTracker:
             ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1.
         """
         radius = self.inflation_radius if inflation_radius is None else inflation_radius
-        frontiers = extract_frontiers(known, radius)
+        frontiers = extract_frontiers(known, radius, self.group_radius)
         ids: dict[bytes, int] = {}
         tracked = []
         for frontier in frontiers:

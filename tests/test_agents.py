@@ -315,7 +315,7 @@ def test_frontier_planners_spread_over_hand_built_frontiers(name):
 def test_inflated_frontiers_ignore_one_cell_laser_gaps_in_walls(name):
     # A one-cell gap in each wall beside the robot, the goal below: the plain frontiers
     # send the robot into a gap (the nearest frontiers; optimistic: the one towards the
-    # goal); the reference's frontiers, the default, have only the corridor's ends.
+    # goal); the reference's frontiers have only the corridor's ends, grouped or not.
     known = corridor_map(gaps_cols=(14,), open_ends=True)
     observations = hand_observations(known, [(10, 14)], goal_cell=(18, 14))
     plain = make_agent(name, inflated_frontiers=False)
@@ -324,14 +324,21 @@ def test_inflated_frontiers_ignore_one_cell_laser_gaps_in_walls(name):
     gaps = {f.id: f for f in plain._planner.previous_frontiers}
     assert len(plain.last_candidates) == 4
     assert gaps[plain.last_assignment["robot_0"]].cells.tolist() in ([[12, 14]], [[8, 14]])
-    inflated = make_agent(name)  # the default
+    inflated = make_agent(name, inflated_frontiers=True)
     inflated.reset(room_task(known.shape))
     inflated.act(observations)
     ends = {f.id: f.cells.tolist() for f in inflated._planner.previous_frontiers}
     assert sorted(ends.values()) == [[[10, 1]], [[10, 28]]]
     assert inflated.last_assignment["robot_0"] in ends
+    ungrouped = make_agent(name, inflated_frontiers=True, frontier_grouping=False)
+    ungrouped.reset(room_task(known.shape))
+    ungrouped.act(observations)
+    cells = sorted(f.cells.tolist() for f in ungrouped._planner.previous_frontiers)
+    assert cells == [[[10, 1]], [[10, 28]]]
     with pytest.raises(TypeError, match="inflated_frontiers"):
         make_agent(name, inflated_frontiers=1)
+    with pytest.raises(TypeError, match="frontier_grouping"):
+        make_agent(name, frontier_grouping="no")
 
 
 @pytest.mark.parametrize("kind", ["office", "maze"])

@@ -546,3 +546,23 @@ def test_bad_inflation_radius_is_refused(radius):
         subgoals.extract_frontiers(known, radius)
     with pytest.raises(error, match="inflation_radius"):
         subgoals.FrontierTracker(radius)
+
+
+def test_group_radius_zero_is_the_plain_frontiers_of_the_inflated_map():
+    _, known = revealed_office(1001, extra_scans=3)
+    inflated = known.copy()
+    inflated[grid.inflate(known == 1, 1.0)] = 1
+    expected = subgoals.extract_frontiers(inflated)
+    got = subgoals.extract_frontiers(known, 1.0, group_radius=0.0)
+    assert [f.cells.tolist() for f in got] == [f.cells.tolist() for f in expected]
+    assert [f.point for f in got] == [f.point for f in expected]
+    # Grouping only ever joins them.
+    grouped = subgoals.extract_frontiers(known, 1.0)
+    assert len(grouped) <= len(got)
+    assert sorted(map(tuple, np.concatenate([f.cells for f in grouped]))) == sorted(
+        map(tuple, np.concatenate([f.cells for f in got]))
+    )
+    tracker = subgoals.FrontierTracker(1.0, group_radius=0.0)
+    assert [f.cells.tolist() for f in tracker.update(known)] == [f.cells.tolist() for f in got]
+    with pytest.raises(ValueError, match="group_radius"):
+        subgoals.extract_frontiers(known, 1.0, group_radius=-1.0)

@@ -170,8 +170,7 @@ class GenerateSettings:
 
         # The samples are of DESIGN.md's frontiers of the raw known map (the tracker of
         # generate_map), and the driver plans over the same frontiers, as when the
-        # shipped weights' data was made; the planners' default is the reference's
-        # inflated, grouped frontiers, a subset of these cells.
+        # shipped weights' data was made, whatever the planners' default.
         if self.driver in LEARNED_DRIVERS:
             return make_agent(
                 self.driver, weights=self.driver_weights or self.world, inflated_frontiers=False
