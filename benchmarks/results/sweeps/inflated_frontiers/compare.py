@@ -1,13 +1,18 @@
 """The reference planners' frontiers against DESIGN.md's, in closed loop on validation maps.
 
-Sets the sweeps beside this file (``<world>_<planner>/``: ``python -m benchmarks.sweep
---world <world> --planner <planner> --robots ... --param inflated_frontiers=True --seeds
-1500-1599 --baseline known_map --workers 2``, on the clean commit in each
-``run_info.json``) seed for seed beside the validation leaderboard's records of the same
-planners with DESIGN.md's frontiers (``benchmarks/results/leaderboard_validation/``,
-commit 49002e7, whose planners decide as the sweeps' commit does with
-``inflated_frontiers=False``). Counts every episode (a failed one is charged its elapsed
-distance). Writes ``compare.md`` beside this file.
+Sets the sweeps beside this file seed for seed beside the validation leaderboard's records
+of the same planners with DESIGN.md's frontiers (``benchmarks/results/leaderboard_validation/``,
+commit 49002e7, whose planners decide as the sweeps' commits do with
+``inflated_frontiers=False``). The sweeps (``python -m benchmarks.sweep --world <world>
+--planner <planner> --robots ... --param inflated_frontiers=True [--param
+frontier_grouping=False] --seeds 1500-1599 --baseline known_map --workers 2``, on the clean
+commit in each ``run_info.json``):
+
+- ``<world>_<planner>/``: grouped, as the reference (commit 21d1831);
+- ``<world>_<planner>_ungrouped/``: ``frontier_grouping=False`` (commit 0d88b1a).
+
+Counts every episode (a failed one is charged its elapsed distance). Writes ``compare.md``
+beside this file.
 
 Run from the repository root:
 ``python benchmarks/results/sweeps/inflated_frontiers/compare.py``.
@@ -28,6 +33,7 @@ CASES = {
     "lsa_lsp": (1, 2, 3),
     "mrlsp": (2, 3),
 }
+VARIANTS = {"grouped": "", "ungrouped": "_ungrouped"}
 SEEDS = range(1500, 1600)
 
 
@@ -42,68 +48,77 @@ def _records(path: Path) -> dict:
     }
 
 
+def _variant(world: str, suffix: str) -> dict:
+    found: dict = {}
+    for planner in CASES:
+        path = HERE / f"{world}_{planner}{suffix}" / "results.jsonl"
+        if path.exists():
+            found.update(_records(path))
+    return found
+
+
 def main() -> None:
     """Write compare.md and print it."""
     base = _records(BASE)
+    known_means = {
+        w: st.mean(_cost(base[(w, "known_map", 1, s)]) for s in SEEDS) for w in ("maze", "office")
+    }
     lines = [
         "# The reference planners' frontiers (`inflated_frontiers=True`), validation maps"
         " 1500-1599",
         "",
         f"Made by `python {Path(__file__).resolve().relative_to(HERE.parents[3])}`"
-        " (module docstring). Mean cost counting failures [m] (median), the ratio of means"
-        " to the known map, episodes above 4x the seed's known-map cost, and the paired"
-        " comparison (maps better / worse, paired t-test p). Known map: maze"
-        f" {st.mean(_cost(base[('maze', 'known_map', 1, s)]) for s in SEEDS):.2f} m, office"
-        f" {st.mean(_cost(base[('office', 'known_map', 1, s)]) for s in SEEDS):.2f} m.",
+        " (module docstring). Per planner: the ratio of its mean cost (every episode counted)"
+        " to the known map's, the mean [m] and median, episodes above 4x the seed's known-map"
+        " cost, and against DESIGN.md's frontiers the maps better / worse and the paired"
+        f" t-test p. Known map: maze {known_means['maze']:.2f} m, office"
+        f" {known_means['office']:.2f} m.",
         "",
-        "| world | planner | robots | DESIGN.md frontiers | ratio | > 4x | reference frontiers"
-        " | ratio | > 4x (seeds) | better / worse | p |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---|---:|---:|",
+        "| world | planner | robots | frontiers | ratio | mean (median) [m] | > 4x (seeds)"
+        " | better / worse | p |",
+        "|---|---|---:|---|---:|---:|---|---:|---:|",
     ]
     leads = []
     for world in ("maze", "office"):
         known = {s: _cost(base[(world, "known_map", 1, s)]) for s in SEEDS}
-        known_mean = st.mean(known.values())
-        new: dict = {}
-        for planner in CASES:
-            folder = HERE / f"{world}_{planner}" / "results.jsonl"
-            if folder.exists():
-                new.update(_records(folder))
+        runs = {"DESIGN.md": base, **{v: _variant(world, sfx) for v, sfx in VARIANTS.items()}}
         means: dict = {}
         for planner, teams in CASES.items():
             for robots in teams:
                 key = (world, planner, robots)
-                if not all((*key, s) in new for s in SEEDS):
-                    continue
                 old = [_cost(base[(*key, s)]) for s in SEEDS]
-                got = [_cost(new[(*key, s)]) for s in SEEDS]
-                means[(planner, robots)] = (st.mean(old), st.mean(got))
-                over_old = sum(c > 4 * known[s] for s, c in zip(SEEDS, old, strict=True))
-                over = [s for s, c in zip(SEEDS, got, strict=True) if c > 4 * known[s]]
-                better = sum(g < o - 1e-9 for o, g in zip(old, got, strict=True))
-                worse = sum(g > o + 1e-9 for o, g in zip(old, got, strict=True))
-                p = stats.ttest_rel(got, old).pvalue
-                lines.append(
-                    f"| {world} | {planner} | {robots} | {st.mean(old):.2f} ({st.median(old):.2f})"
-                    f" | {st.mean(old) / known_mean:.3f} | {over_old} |"
-                    f" {st.mean(got):.2f} ({st.median(got):.2f}) | {st.mean(got) / known_mean:.3f}"
-                    f" | {len(over)} ({', '.join(map(str, over)) or '-'}) | {better} / {worse}"
-                    f" | {p:.3f} |"
-                )
+                for name, recs in runs.items():
+                    if not all((*key, s) in recs for s in SEEDS):
+                        continue
+                    got = [_cost(recs[(*key, s)]) for s in SEEDS]
+                    means[(name, planner, robots)] = st.mean(got)
+                    over = [s for s, c in zip(SEEDS, got, strict=True) if c > 4 * known[s]]
+                    vs, p = "", ""
+                    if name != "DESIGN.md":
+                        better = sum(g < o - 1e-9 for o, g in zip(old, got, strict=True))
+                        worse = sum(g > o + 1e-9 for o, g in zip(old, got, strict=True))
+                        vs, p = f"{better} / {worse}", f"{stats.ttest_rel(got, old).pvalue:.3f}"
+                    lines.append(
+                        f"| {world} | {planner} | {robots} | {name} |"
+                        f" {st.mean(got) / known_means[world]:.3f} |"
+                        f" {st.mean(got):.2f} ({st.median(got):.2f}) |"
+                        f" {len(over)} ({', '.join(map(str, over)) or '-'}) | {vs} | {p} |"
+                    )
         for robots in (2, 3):
-            if all((p, robots) in means for p in CASES):
-                cells = []
-                for k in (0, 1):
-                    m = means[("mrlsp", robots)][k]
-                    rival = min(means[("lsa_lsp", robots)][k], means[("optimistic", robots)][k])
-                    cells.append(f"{100 * (1 - m / rival):.1f}%")
-                leads.append(f"| {world} | {robots} | {cells[0]} | {cells[1]} |")
+            cells = []
+            for name in runs:
+                if all((name, p, robots) in means for p in CASES):
+                    rival = min(means[(name, q, robots)] for q in ("lsa_lsp", "optimistic"))
+                    cells.append(f"{100 * (1 - means[(name, 'mrlsp', robots)] / rival):.1f}%")
+                else:
+                    cells.append("")
+            leads.append(f"| {world} | {robots} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "MR-LSP's lead over the better of optimistic and LSA-LSP:",
         "",
-        "| world | robots | DESIGN.md frontiers | reference frontiers |",
-        "|---|---:|---:|---:|",
+        "| world | robots | " + " | ".join(["DESIGN.md", *VARIANTS]) + " |",
+        "|---|---:|" + "---:|" * (1 + len(VARIANTS)),
         *leads,
     ]
     atomic_write_text(HERE / "compare.md", "\n".join(lines) + "\n")
