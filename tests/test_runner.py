@@ -252,7 +252,9 @@ def interrupt_and_resume(tmp_path, backend):
         text=True,
     )
     try:
-        deadline = time.monotonic() + 90
+        # A bound on the wait, not a timing claim: starting Ray on a loaded 2-core machine
+        # took more than 90 s once (CI beside a validation sweep).
+        deadline = time.monotonic() + 240
         results = interrupted / "results.jsonl"
         while not (results.exists() and results.read_text().count("\n") >= 1):
             assert proc.poll() is None and time.monotonic() < deadline
