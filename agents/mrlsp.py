@@ -207,12 +207,8 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: Subgoals the search plans over (ref 7).
         max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers: from the known map
-            inflated by ``inflation_radius_cells``, so gaps the laser leaves in walls make
-            none (:func:`mrlsp_env.subgoals.extract_frontiers`); ``False`` (default):
-            DESIGN.md's frontiers of the raw known map.
-        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
-            radius, as the reference (default); ``False``: no grouping.
+        inflated_frontiers: The reference planners' frontiers (default: DESIGN.md's).
+        frontier_grouping: Group them (see :class:`agents.frontier_agent.FrontierPlanner`).
         estimator: An estimator object instead of loading ``weights`` (tests).
         correct_low_prob: The low-probability correction, for the LSP step and for the
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).

@@ -52,12 +52,8 @@ class NearestFrontierAgent(FrontierAgent):
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers: from the known map
-            inflated by ``inflation_radius_cells``, so gaps the laser leaves in walls make
-            none (:func:`mrlsp_env.subgoals.extract_frontiers`); ``False`` (default):
-            DESIGN.md's frontiers of the raw known map.
-        frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
-            radius, as the reference (default); ``False``: no grouping.
+        inflated_frontiers: The reference planners' frontiers (default: DESIGN.md's).
+        frontier_grouping: Group them (see :class:`agents.frontier_agent.FrontierPlanner`).
     """
 
     name = "nearest_frontier"
