@@ -151,10 +151,9 @@ def extract_frontiers(
     radius = _radius(inflation_radius)
     group = radius if group_radius is None else _radius(group_radius, "group_radius")
     if radius > 0.0:
+        known = _grown_obstacles(known, radius)
         if group > 0.0:
-            return _inflated_frontiers(known, radius, group)
-        known = known.copy()
-        known[grid.inflate(known == 1, radius)] = 1
+            return _grouped_frontiers(known, group)
     cells, offsets, centroids, points = _core.extract_frontiers(known)
     cells.setflags(write=False)
     return [
@@ -178,11 +177,16 @@ def _radius(value: Any, name: str = "inflation_radius") -> float:
     return radius
 
 
-def _inflated_frontiers(known: np.ndarray, radius: float, group: float) -> list[Frontier]:
-    """The frontiers of ``known`` with obstacles grown by ``radius``, grouped by ``group``."""
-    inflated = known.copy()
-    inflated[grid.inflate(known == 1, radius)] = 1
-    mask = frontier_mask(inflated)
+def _grown_obstacles(known: np.ndarray, radius: float) -> np.ndarray:
+    """A copy of ``known`` where every cell within ``radius`` of an obstacle is one."""
+    grown = known.copy()
+    grown[grid.inflate(known == 1, radius)] = 1
+    return grown
+
+
+def _grouped_frontiers(known: np.ndarray, group: float) -> list[Frontier]:
+    """The frontiers of ``known``, frontier cells within ``group`` of each other grouped."""
+    mask = frontier_mask(known)
     labels, _ = grid.connected_components(grid.inflate(mask, group), 8)
     rows, cols = np.nonzero(mask)  # raster order
     group = labels[rows, cols]
