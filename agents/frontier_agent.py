@@ -10,11 +10,16 @@ reached, are dropped; once the goal is seen (known free and reachable through kn
 cells) every robot drives to it; with no frontiers left every robot drives to the goal
 optimistically (through unknown space).
 
-Which frontiers: DESIGN.md's by default. With ``inflated_frontiers`` they are the reference
-planners' (RAIL-group ``lsp.core.get_frontiers`` on the inflated grid, grouped by the
-inflation radius, as its MR-LSP scripts set ``frontier_grouping_inflation_radius``, or not
-grouped with ``frontier_grouping=False``; :func:`mrlsp_env.subgoals.extract_frontiers`):
-the known map with obstacles grown by the navigation layer's radius. A wall that the laser
+Which frontiers: a :class:`FrontierAgent` (every registered frontier planner but
+``rl_subgoal``) takes by default those of the reference planners (RAIL-group
+``lsp.core.get_frontiers`` on the inflated grid; :func:`mrlsp_env.subgoals.extract_frontiers`),
+not grouped: the 8-connected frontiers of the known map with obstacles grown by the navigation
+layer's radius. ``frontier_grouping=True`` also groups cells within that radius, as the
+reference's MR-LSP scripts set ``frontier_grouping_inflation_radius``; the network was trained
+on ungrouped frontiers, and grouping merged a hallway's open end with the doors beside it on
+office validation maps (``benchmarks/results/sweeps/README.md``). ``inflated_frontiers=False``
+gives DESIGN.md's frontiers of the raw map, as :class:`FrontierPlanner`'s own default, the
+training data (:mod:`agents.learning.generate`) and the RL subgoal env use. A wall that the laser
 saw at a grazing angle has unknown gaps of one or two cells between its hits; as DESIGN.md's
 frontiers those gaps are subgoals whose distance to the goal runs through the wall, and that
 inherit the hopeful properties of the frontier they split from (maze validation seed 1554,
@@ -271,8 +276,9 @@ class FrontierAgent:
             (-1: none); see the module docstring for what else a rule may offer.
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         name: Registry name of the planner.
-        inflated_frontiers: The reference planners' frontiers (:class:`FrontierPlanner`).
-        frontier_grouping: Group them (:class:`FrontierPlanner`).
+        inflated_frontiers: The reference planners' frontiers (default;
+            :class:`FrontierPlanner`); ``False``: DESIGN.md's.
+        frontier_grouping: Group them (default: not; :class:`FrontierPlanner`).
     """
 
     name = "frontier"
@@ -283,8 +289,8 @@ class FrontierAgent:
         rule: AssignRule,
         inflation_radius_cells: float = 1.0,
         name: str | None = None,
-        inflated_frontiers: bool = False,
-        frontier_grouping: bool = True,
+        inflated_frontiers: bool = True,
+        frontier_grouping: bool = False,
     ) -> None:
         """Store the settings; :meth:`reset` prepares an episode."""
         for label, value in (

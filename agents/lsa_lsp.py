@@ -75,8 +75,9 @@ class LSALSPAgent(FrontierAgent):
             to use the shipped weights of the task's ``world_kind``.
         max_subgoals: Most subgoals in the LSP search (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default: DESIGN.md's).
-        frontier_grouping: Group them (see :class:`agents.frontier_agent.FrontierPlanner`).
+        inflated_frontiers: The reference planners' frontiers (default; ``False``: DESIGN.md's).
+        frontier_grouping: Group them (default: not; see
+            :class:`agents.frontier_agent.FrontierPlanner`).
         estimator: An estimator object to use instead of loading ``weights`` (tests).
         **settings: The other settings of :class:`~agents.learned.LearnedRule`
             (``correct_low_prob``, ``tie_tolerance``, ``commit_margin``,
@@ -91,8 +92,8 @@ class LSALSPAgent(FrontierAgent):
         weights: str | os.PathLike[str] | None = None,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = False,
-        frontier_grouping: bool = True,
+        inflated_frontiers: bool = True,
+        frontier_grouping: bool = False,
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,

@@ -207,8 +207,9 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: Subgoals the search plans over (ref 7).
         max_subgoals: Subgoals of the LSP step that ranks them (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default: DESIGN.md's).
-        frontier_grouping: Group them (see :class:`agents.frontier_agent.FrontierPlanner`).
+        inflated_frontiers: The reference planners' frontiers (default; ``False``: DESIGN.md's).
+        frontier_grouping: Group them (default: not; see
+            :class:`agents.frontier_agent.FrontierPlanner`).
         estimator: An estimator object instead of loading ``weights`` (tests).
         correct_low_prob: The low-probability correction, for the LSP step and for the
             planned subgoals (their ``P_S`` scaled to sum to 1 when they sum to less).
@@ -234,8 +235,8 @@ class MRLSPAgent(FrontierAgent):
         max_planning_subgoals: int = 7,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = False,
-        frontier_grouping: bool = True,
+        inflated_frontiers: bool = True,
+        frontier_grouping: bool = False,
         estimator: Any = None,
         correct_low_prob: bool = True,
         tie_tolerance: float | None = DEFAULT_TIE_TOLERANCE,

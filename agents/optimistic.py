@@ -32,8 +32,9 @@ class OptimisticAgent(FrontierAgent):
 
     Args:
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
-        inflated_frontiers: The reference planners' frontiers (default: DESIGN.md's).
-        frontier_grouping: Group them (see :class:`agents.frontier_agent.FrontierPlanner`).
+        inflated_frontiers: The reference planners' frontiers (default; ``False``: DESIGN.md's).
+        frontier_grouping: Group them (default: not; see
+            :class:`agents.frontier_agent.FrontierPlanner`).
     """
 
     name = "optimistic"
@@ -41,8 +42,8 @@ class OptimisticAgent(FrontierAgent):
     def __init__(
         self,
         inflation_radius_cells: float = 1.0,
-        inflated_frontiers: bool = False,
-        frontier_grouping: bool = True,
+        inflated_frontiers: bool = True,
+        frontier_grouping: bool = False,
     ) -> None:
         """Assign by :func:`optimistic_rule`."""
         super().__init__(

@@ -469,7 +469,8 @@ class SubgoalAgent(FrontierAgent):
         torch_threads: int = 1,
     ) -> None:
         """Remember the settings; the policy loads on the first ``reset``."""
-        super().__init__(_PolicyRule(self), inflation_radius_cells)
+        # DESIGN.md's frontiers, as the policy's training env (SubgoalEnv) makes them.
+        super().__init__(_PolicyRule(self), inflation_radius_cells, inflated_frontiers=False)
         self.policy_path = None if policy is None else Path(policy)
         self.torch_threads = int(torch_threads)
         self._file: Any = None

@@ -101,6 +101,10 @@ Version History:
     (part of every world fingerprint, and stored with data sets, weights and policies,
     which refuse worlds of another version).
 
+    * v0, planners: the frontier planners but ``rl_subgoal`` take the reference planners'
+      frontiers (the known map inflated by the navigation radius, not grouped;
+      ``inflated_frontiers`` in ``agents``). Worlds, transcripts and panoramas unchanged;
+      the golden decisions and episodes of those planners were regenerated.
     * v0, ``state()`` and ``state_space`` added; ``render()`` without a render mode warns
       and returns ``None`` (it raised). Worlds and episodes unchanged (golden record,
       ``tests/golden/``).
@@ -117,6 +121,10 @@ Version History:
 """,
     "maze": """
 Version History:
+    * v0, planners: the frontier planners but ``rl_subgoal`` take the reference planners'
+      frontiers (the known map inflated by the navigation radius, not grouped;
+      ``inflated_frontiers`` in ``agents``). Worlds, transcripts and panoramas unchanged;
+      the golden decisions and episodes of those planners were regenerated.
     * v0, ``state()`` and ``state_space`` added; ``render()`` without a render mode warns
       and returns ``None`` (it raised). Worlds and episodes unchanged (golden record,
       ``tests/golden/``).
