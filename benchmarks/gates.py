@@ -130,35 +130,18 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
             )
         )
 
-    for world in worlds:
-        for robots in sizes:
-            if not (played(world, "lsa_lsp", robots) and played(world, "optimistic", robots)):
-                continue
-            lsa = _mean(costs[(world, "lsa_lsp", robots)])
-            opt = _mean(costs[(world, "optimistic", robots)])
-            gates.append(
-                Gate(
-                    "LSA-LSP no worse than optimistic",
-                    f"{world}, {robots}",
-                    f"{lsa:.1f} vs {opt:.1f} m",
-                    lsa <= opt,
-                )
-            )
-
-    for world in worlds:
-        for robots in sizes:
-            if not (played(world, "mrlsp_100k", robots) and played(world, "mrlsp", robots)):
-                continue
-            big = _mean(costs[(world, "mrlsp_100k", robots)])
-            small = _mean(costs[(world, "mrlsp", robots)])
-            gates.append(
-                Gate(
-                    "MR-LSP 100k no worse than 15k",
-                    f"{world}, {robots}",
-                    f"{big:.1f} vs {small:.1f} m",
-                    big <= small,
-                )
-            )
+    for name, a, b in (
+        ("LSA-LSP no worse than optimistic", "lsa_lsp", "optimistic"),
+        ("MR-LSP 100k no worse than 15k", "mrlsp_100k", "mrlsp"),
+    ):
+        for world in worlds:
+            for robots in sizes:
+                if not (played(world, a, robots) and played(world, b, robots)):
+                    continue
+                mean_a = _mean(costs[(world, a, robots)])
+                mean_b = _mean(costs[(world, b, robots)])
+                text = f"{mean_a:.1f} vs {mean_b:.1f} m"
+                gates.append(Gate(name, f"{world}, {robots}", text, mean_a <= mean_b))
 
     for world in worlds:
         for planner in LEARNED:

@@ -8,20 +8,11 @@ import pytest
 from scipy import stats
 
 from benchmarks import gates
+from tests.test_leaderboard import _record as leaderboard_record
 
 
 def _record(world, planner, robots, seed, cost=None, elapsed=None):
-    return dict(
-        world=world,
-        planner=planner,
-        robots=robots,
-        seed=seed,
-        success=cost is not None,
-        cost_m=cost,
-        elapsed_m=cost if cost is not None else elapsed,
-        steps=10,
-        error=None,
-    )
+    return leaderboard_record(planner, seed, cost, elapsed, robots, world)
 
 
 KNOWN = [10.0, 20.0, 30.0, 40.0]
