@@ -105,13 +105,14 @@ class FrontierPlanner:
             without the frontiers that turned out to be blocked).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         inflated_frontiers: Take the frontiers from the known map inflated by
-            ``inflation_radius_cells``, grouped by it (the reference planners' frontiers,
+            ``inflation_radius_cells`` (the reference planners' frontiers,
             :func:`mrlsp_env.subgoals.extract_frontiers`), until none of them is left to
             explore; then, for the rest of the episode, DESIGN.md's frontiers of the raw
             map, which also cover openings narrower than the inflation. ``False``:
             DESIGN.md's from the start.
         frontier_grouping: With ``inflated_frontiers``, group frontier cells within the
-            radius (the reference); ``False``: the inflated map's 8-connected components.
+            radius (the reference's MR-LSP scripts); ``False`` (default, as
+            :class:`FrontierAgent`): the inflated map's 8-connected components.
     """
 
     def __init__(
@@ -120,7 +121,7 @@ class FrontierPlanner:
         assign: AssignRule,
         inflation_radius_cells: float,
         inflated_frontiers: bool = False,
-        frontier_grouping: bool = True,
+        frontier_grouping: bool = False,
     ) -> None:
         """Start an episode's bookkeeping (a fresh frontier tracker)."""
         from mrlsp_env import subgoals

@@ -145,7 +145,7 @@ def extract_frontiers(
     Raises:
         TypeError: ``known`` is not ``int8``.
         ValueError: ``known`` is not 2-D or holds a value other than -1, 0 or 1, or
-            ``inflation_radius`` is negative or not finite.
+            ``inflation_radius`` or ``group_radius`` is negative or not finite.
     """
     known = int8_grid("known", known)
     radius = _radius(inflation_radius)
