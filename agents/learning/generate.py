@@ -8,6 +8,9 @@ before) that the planners would consider (reachable by a robot, goal reachable t
 unknown space) becomes one sample: the panorama of the closest robot rolled to the
 subgoal (:func:`agents.learning.features.subgoal_inputs`), the subgoal and goal positions
 in that view's frame, and the labels of :func:`agents.learning.labels.subgoal_labels`.
+The frontiers are DESIGN.md's of the raw known map, or with ``--inflated-frontiers`` those
+the registered planners plan over by default (:mod:`agents.frontier_agent`), so that the
+network learns from the frontiers it is asked about.
 
 Output folder: one compressed shard ``shard_<seed>.npz`` per map (written atomically, so
 an interrupted run resumes where it stopped: finished shards are kept) and
@@ -108,6 +111,13 @@ class GenerateSettings:
         map_context: Also store the team map around each subgoal
             (:func:`agents.learning.features.map_context`, :data:`MAP_FIELD`), the input
             of a network with ``NetConfig.map_channels`` (not in the paper).
+        inflated_frontiers: Sample the frontiers the registered planners plan over by
+            default (the reference planners' frontiers of the known map with obstacles
+            grown by the driver's inflation radius, not grouped;
+            :mod:`agents.frontier_agent`), and let the driver plan over them too. As
+            those planners do, once no such frontier is left to explore, the samples and
+            the driver take DESIGN.md's frontiers of the raw map for the rest of the
+            map. ``False`` (default): DESIGN.md's frontiers throughout.
     """
 
     world: str = "office"
@@ -119,6 +129,7 @@ class GenerateSettings:
     driver: str = "optimistic"
     driver_weights: str | None = None
     map_context: bool = False
+    inflated_frontiers: bool = False
 
     def __post_init__(self) -> None:
         """Check the fields."""
@@ -131,6 +142,9 @@ class GenerateSettings:
             if len(shape) != 2 or any(int(v) < 1 for v in shape):
                 raise ValueError(f"{name} must be (height, width) > 0, got {shape}")
             object.__setattr__(self, name, tuple(int(v) for v in shape))
+        for name in ("small", "map_context", "inflated_frontiers"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.driver not in DRIVERS:
             raise ValueError(f"driver must be one of {list(DRIVERS)}, got {self.driver!r}")
         if self.driver_weights is not None and self.driver not in LEARNED_DRIVERS:
@@ -147,11 +161,14 @@ class GenerateSettings:
         # The default driver adds nothing, so manifests written before drivers existed
         # still match their settings.
         del fields["driver"], fields["driver_weights"], fields["map_context"]
+        del fields["inflated_frontiers"]
         if self.driver != "optimistic":
             fields["driver"] = self.driver
             fields["driver_weights_sha256"] = self.driver_digest()
         if self.map_context:
             fields["map_context"] = {"size": MAP_CONTEXT_SIZE, "scales": list(MAP_CONTEXT_SCALES)}
+        if self.inflated_frontiers:
+            fields["frontiers"] = "inflated, not grouped"
         return {"format": FORMAT_VERSION, "world_version": generator_version(self.world), **fields}
 
     def driver_digest(self) -> str | None:
@@ -168,14 +185,14 @@ class GenerateSettings:
         """A fresh instance of the driving planner."""
         from agents.registry import make_agent
 
-        # The samples are of DESIGN.md's frontiers of the raw known map (the tracker of
-        # generate_map), and the driver plans over the same frontiers, as when the
-        # shipped weights' data was made, whatever the planners' default.
+        # The driver plans over the frontiers that are sampled (the tracker of
+        # generate_map), whatever the planners' default.
+        inflated = self.inflated_frontiers
         if self.driver in LEARNED_DRIVERS:
             return make_agent(
-                self.driver, weights=self.driver_weights or self.world, inflated_frontiers=False
+                self.driver, weights=self.driver_weights or self.world, inflated_frontiers=inflated
             )
-        return make_agent(self.driver, inflated_frontiers=False)
+        return make_agent(self.driver, inflated_frontiers=inflated)
 
 
 def _make_env(settings: GenerateSettings) -> Any:
@@ -211,14 +228,21 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     planner = settings.make_driver()
     planner.reset(task)
     world = env.world
-    tracker = subgoals.FrontierTracker()
+    # Inflated frontiers as the planners take them: 8-connected, not grouped.
+    tracker = subgoals.FrontierTracker(group_radius=0.0)
+    radius = float(planner.inflation_radius_cells) if settings.inflated_frontiers else 0.0
     seen: set[int] = set()
     rows: dict[str, list[np.ndarray]] = {name: [] for name in sample_fields(settings.map_context)}
     step = 0
     infos: Mapping[str, Any] = {}
     while env.agents:
         view = team_view(observations, task)
-        frontiers = tracker.update(view.known)
+        frontiers = tracker.update(view.known, radius)
+        if radius > 0 and not _any_usable(view, frontiers):
+            # As the planners do: no inflated frontier is left to explore, so DESIGN.md's
+            # frontiers of the raw map from now on.
+            radius = 0.0
+            frontiers = tracker.update(view.known, radius)
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in seen]
         seen.update(int(f.id) for f in frontiers)
         if new:
@@ -275,6 +299,20 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
         dtype=np.float64,
     )
     return out
+
+
+def _any_usable(view: Any, frontiers: Sequence[Any]) -> bool:
+    """Whether some robot reaches one of ``frontiers`` and the goal is reachable from it."""
+    from mrlsp_env import subgoals
+
+    if not frontiers:
+        return False
+    dist = subgoals.subgoal_distances(
+        view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
+    )
+    to_frontier = np.asarray(dist.robot_to_frontier)
+    to_goal = np.asarray(dist.frontier_to_goal)
+    return bool((np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)).any())
 
 
 def _stack(
@@ -532,6 +570,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="also store the team map around each subgoal, the input of a network trained "
         "with --map-context (not in the paper)",
     )
+    parser.add_argument(
+        "--inflated-frontiers",
+        action="store_true",
+        help="sample (and drive over) the frontiers the planners use by default: those of "
+        "the known map with obstacles grown by the inflation radius, not grouped "
+        "(default: DESIGN.md's frontiers of the raw map)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -544,6 +589,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             driver=args.driver,
             driver_weights=args.driver_weights,
             map_context=args.map_context,
+            inflated_frontiers=args.inflated_frontiers,
         )
         seeds = parse_seeds(args.seeds)
         out = args.out or Path("data") / (f"{args.world}_small" if args.small else args.world)
