@@ -354,6 +354,46 @@ def test_generator_refuses_test_seeds_and_other_settings(tmp_path):
     assert not generate.shard_path(tmp_path, 1001).exists()
 
 
+@pytest.mark.parametrize("inflated", [False, True])
+def test_generator_samples_the_frontiers_it_is_told_to(inflated):
+    # Independent reference: the first step's frontiers of the same observation, taken
+    # straight from extract_frontiers (inflated by the driver's radius, not grouped).
+    from agents.navigation import team_view
+    from agents.protocol import TaskInfo
+
+    settings = generate.GenerateSettings(
+        world="office", small=True, max_cycles=1, inflated_frontiers=inflated
+    )
+    out = generate.generate_map(settings, 1001)
+    env = generate._make_env(settings)
+    observations, _ = env.reset(seed=1001)
+    view = team_view(observations, TaskInfo.from_env(env))
+    env.close()
+    expected = {}
+    for radius in (0.0, 1.0):
+        frontiers = subgoals.extract_frontiers(view.known, radius, group_radius=0.0)
+        dist = subgoals.subgoal_distances(view.known, view.cells, frontiers, view.goal_cell)
+        to_frontier = np.asarray(dist.robot_to_frontier)[0]
+        usable = np.isfinite(dist.frontier_to_goal) & np.isfinite(to_frontier)
+        expected[radius] = np.sort(to_frontier[usable])
+    assert not np.array_equal(expected[0.0], expected[1.0])  # the two kinds differ here
+    got = np.sort(out["robot_distance"])
+    np.testing.assert_allclose(got, expected[1.0 if inflated else 0.0], atol=1e-4)
+    assert settings.to_json().get("frontiers") == ("inflated, not grouped" if inflated else None)
+
+
+def test_generator_refuses_to_mix_frontier_kinds(tmp_path):
+    raw = generate.GenerateSettings(world="office", small=True, max_cycles=5)
+    generate.generate(raw, [1000], tmp_path, workers=0, progress=False)
+    inflated = generate.GenerateSettings(
+        world="office", small=True, max_cycles=5, inflated_frontiers=True
+    )
+    with pytest.raises(ValueError, match="other settings"):
+        generate.generate(inflated, [1001], tmp_path, workers=0, progress=False)
+    with pytest.raises(TypeError, match="inflated_frontiers must be True or False"):
+        generate.GenerateSettings(inflated_frontiers=1)
+
+
 def test_data_of_another_world_version_is_refused(tmp_path, monkeypatch):
     from mrlsp_env import maps
 

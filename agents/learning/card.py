@@ -52,7 +52,9 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
         f"- File: `{path.name}` ({path.stat().st_size / 1e6:.2f} MB), weights SHA-256 "
         f"`{info['sha256'][:16]}...`; {params:,} parameters; torch {meta.get('torch')}.",
         f"- Data: `python -m agents.learning.generate --world {world} --seeds {lo}-{hi} "
-        f"--out data/{world}{' --map-context' if maps else ''}` (defaults: 1 robot, "
+        f"--out data/{world}{' --map-context' if maps else ''}"
+        f"{' --inflated-frontiers' if data['settings'].get('frontiers') else ''}`"
+        " (defaults: 1 robot, "
         "optimistic planner, max 1000 steps per map, "
         f"images {data['settings']['image_shape'][0]} x {data['settings']['image_shape'][1]} "
         f"from the {data['settings']['camera_shape'][0]} x {data['settings']['camera_shape'][1]}"

@@ -205,7 +205,14 @@ def _resolution_m(data_settings: Mapping[str, Any]) -> float:
 
 
 #: Data settings that every folder of one training run must share.
-_SHARED_DATA_SETTINGS = ("world", "world_version", "small", "image_shape", "camera_shape")
+_SHARED_DATA_SETTINGS = (
+    "world",
+    "world_version",
+    "small",
+    "image_shape",
+    "camera_shape",
+    "frontiers",
+)
 
 
 def _read_data(
