@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents.learning import checkpoint, generate
+from agents.learning import checkpoint, generate, shards
 from agents.weights_file import CheckpointError
 
 
@@ -59,7 +59,7 @@ def test_a_data_shard_holding_pickled_objects_is_never_unpickled(tmp_path):
     arrays = {name: np.zeros(1, np.float32) for name in generate.SAMPLE_FIELDS}
     arrays["images"] = np.array([_Hostile(marker)], dtype=object)
     np.savez(bad, **arrays, episode=np.zeros(3))
-    assert generate._read_shard(bad) is None  # unreadable, not unpickled
+    assert shards.read_shard(bad) is None  # unreadable, not unpickled
     assert not marker.exists()
 
 
