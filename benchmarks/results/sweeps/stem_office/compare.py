@@ -5,7 +5,9 @@ file, or in the folders given to :func:`compare` by another script) seed for see
 shipped network's records in ``benchmarks/results/leaderboard_validation/`` (commit
 49002e7; the planner code of the sweeps decides the same with the same weights: golden
 record and 12 replayed validation episodes, commit 5021b04). Counts every episode. Writes
-``compare.md`` beside this file.
+``compare.md`` beside this file. That leaderboard has since been regenerated (commit
+498f867, planners on the reference planners' frontiers), so the committed ``compare.md``
+is the one to read; rerun, this script would compare with the newer records.
 
 Run from the repository root: ``python benchmarks/results/sweeps/stem_office/compare.py``.
 """
@@ -51,25 +53,30 @@ def compare(
     title: str,
     script: str,
     dirs: Mapping[str, Path] | None = None,
+    base: Path = BASE,
+    shipped: str | None = None,
 ) -> None:
     """Write ``here/compare.md`` for ``networks`` (name: description) and print it.
 
-    The sweeps of network ``name`` are the folders ``<dir>/<name>_lsa_lsp`` and
-    ``<dir>/<name>_mrlsp``, ``<dir>`` being ``dirs[name]`` or ``here``; ``"shipped"`` is
-    the validation leaderboard's records.
+    The sweeps of network ``name`` are the folders ``<dir>/<name>_lsa_lsp*`` and
+    ``<dir>/<name>_mrlsp*``, ``<dir>`` being ``dirs[name]`` or ``here``; ``"shipped"`` is
+    the records of the leaderboard ``base`` (``results.jsonl``), described by ``shipped``.
     """
-    base = _records(BASE)
+    base = _records(base)
     known = {s: r["cost_m"] for (p, k, s), r in base.items() if p == "known_map" and k == 1}
     optimistic = {(k, s): r["cost_m"] for (p, k, s), r in base.items() if p == "optimistic"}
     nets = {"shipped": {(p, k, s): r for (p, k, s), r in base.items()}}
-    descriptions = {"shipped": NETS["shipped"], **networks}
+    descriptions = {"shipped": shipped or NETS["shipped"], **networks}
     for name in networks:
         if name == "shipped":
             continue
         recs = {}
         for planner in ("lsa_lsp", "mrlsp"):
-            folder = (dirs or {}).get(name, here) / f"{name}_{planner}"
-            if (folder / "results.jsonl").exists():
+            # One folder per planner, or several (``<name>_<planner>_<robots>``).
+            root = (dirs or {}).get(name, here)
+            for folder in sorted(root.glob(f"{name}_{planner}*")):
+                if not (folder / "results.jsonl").exists():
+                    continue
                 for (p, k, s), r in _records(folder / "results.jsonl").items():
                     if not p.startswith("known_map"):
                         recs[(planner, k, s)] = r
