@@ -46,9 +46,15 @@ __all__ = [
     "LSPStep",
     "LearnedRule",
     "SubgoalPropertyCache",
+    "Weights",
 ]
 
-_ESTIMATORS: dict[str, Any] = {}
+_ESTIMATORS: dict[Any, Any] = {}
+
+#: What the learned planners' ``weights`` may be: a shipped world name or a checkpoint
+#: path, a list or tuple of those (an ensemble), or ``None`` (the task's world).
+_Source = str | os.PathLike[str]
+Weights = _Source | list[_Source] | tuple[_Source, ...] | None
 
 #: LSA-LSP's (and LSP's) default commitment margin: none. On validation maps 1500-1519
 #: commitment made LSA-LSP worse at every team size
@@ -63,14 +69,46 @@ LSA_LSP_COMMIT_MARGIN: float | None = None
 DEFAULT_VIEW_WEIGHT = 0.3
 
 
-def _estimator(source: str | os.PathLike[str]) -> Any:
-    """Load (once per process) the estimator of a shipped world name or checkpoint path."""
-    from agents.learning.estimator import SubgoalEstimator
+def _estimator(source: Any) -> Any:
+    """Load (once per process) the estimator of a shipped world name or checkpoint path.
 
-    key = str(source) if str(source) in ("office", "maze") else str(Path(source).resolve())
+    A list or tuple of those loads an :class:`agents.learning.estimator.EnsembleEstimator`.
+    """
+    from agents.learning.estimator import EnsembleEstimator, SubgoalEstimator
+
+    if isinstance(source, (list, tuple)):
+        keys = tuple(_weights_key(s) for s in source)
+        if keys not in _ESTIMATORS:
+            _ESTIMATORS[keys] = EnsembleEstimator([_estimator(s) for s in source])
+        return _ESTIMATORS[keys]
+    key = _weights_key(source)
     if key not in _ESTIMATORS:
         _ESTIMATORS[key] = SubgoalEstimator.load(source)
     return _ESTIMATORS[key]
+
+
+def _weights_key(source: str | os.PathLike[str]) -> str:
+    return str(source) if str(source) in ("office", "maze") else str(Path(source).resolve())
+
+
+def _check_weights(weights: Any) -> None:
+    """Check ``weights`` is None, one source, or a non-empty list or tuple of sources.
+
+    Raises:
+        TypeError: a source that is not a string or path.
+        ValueError: an empty list or tuple.
+    """
+    sources = weights if isinstance(weights, (list, tuple)) else [weights]
+    if isinstance(weights, (list, tuple)) and not weights:
+        raise ValueError("weights names no network; give one or more")
+    for source in sources:
+        if source is None and not isinstance(weights, (list, tuple)):
+            continue
+        if not isinstance(source, (str, os.PathLike)):
+            raise TypeError(
+                "weights must be 'office'/'maze', a checkpoint path, or a list of those "
+                f"(an ensemble), got {source!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -110,7 +148,9 @@ class LearnedRule:
             (:class:`LSPChoice`, :class:`agents.mrlsp.MRLSPChoice`).
         label: The planner's name in error messages.
         weights: ``"office"``/``"maze"`` (shipped weights), a checkpoint path, or ``None``
-            to use the shipped weights of the task's ``world_kind``.
+            to use the shipped weights of the task's ``world_kind``; a list or tuple of
+            those plans with the mean of their estimates
+            (:class:`agents.learning.estimator.EnsembleEstimator`, not in the paper).
         max_subgoals: Most subgoals in the LSP search (ref 12).
         estimator: An estimator object to use instead of loading ``weights`` (tests).
         correct_low_prob: Scale the kept subgoals' ``P_S`` to sum to 1 for the ordering
@@ -156,7 +196,7 @@ class LearnedRule:
         self,
         choice: Any,
         label: str = "learned planner",
-        weights: str | os.PathLike[str] | None = None,
+        weights: Weights = None,
         max_subgoals: int = 12,
         estimator: Any = None,
         correct_low_prob: bool = True,
@@ -188,9 +228,10 @@ class LearnedRule:
             check_number("reestimate_ratio", reestimate_ratio, above=0, below=1)
         check_number("p_logit_bias", p_logit_bias)
         check_number("view_weight", view_weight, maximum=1, above=0)
+        _check_weights(weights)
         self.choice = choice
         self.label = label
-        self.weights = weights
+        self.weights = tuple(weights) if isinstance(weights, list) else weights
         self.max_subgoals = max_subgoals
         self.correct_low_prob = correct_low_prob
         self.tie_tolerance = None if tie_tolerance is None else float(tie_tolerance)

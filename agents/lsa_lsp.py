@@ -54,12 +54,17 @@ assignment rule is an :class:`agents.learned.LearnedRule` with the
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 from agents.commitment import DEFAULT_COMMIT_FRACTION, DEFAULT_TIE_TOLERANCE
 from agents.frontier_agent import FrontierAgent
-from agents.learned import DEFAULT_VIEW_WEIGHT, LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPChoice
+from agents.learned import (
+    DEFAULT_VIEW_WEIGHT,
+    LSA_LSP_COMMIT_MARGIN,
+    LearnedRule,
+    LSPChoice,
+    Weights,
+)
 
 __all__ = ["LSA_LSP_COMMIT_MARGIN", "LSALSPAgent"]
 
@@ -72,7 +77,8 @@ class LSALSPAgent(FrontierAgent):
 
     Args:
         weights: ``"office"``/``"maze"`` (shipped weights), a checkpoint path, or ``None``
-            to use the shipped weights of the task's ``world_kind``.
+            to use the shipped weights of the task's ``world_kind``; a list of those: the
+            mean of their estimates (:class:`agents.learning.estimator.EnsembleEstimator`).
         max_subgoals: Most subgoals in the LSP search (ref 12).
         inflation_radius_cells: Obstacle inflation of the navigation layer [cells].
         inflated_frontiers: The reference planners' frontiers (default; ``False``: DESIGN.md's).
@@ -89,7 +95,7 @@ class LSALSPAgent(FrontierAgent):
 
     def __init__(
         self,
-        weights: str | os.PathLike[str] | None = None,
+        weights: Weights = None,
         max_subgoals: int = 12,
         inflation_radius_cells: float = 1.0,
         inflated_frontiers: bool = True,

@@ -38,7 +38,6 @@ remedy for its 3-robot office run) is the registry entry ``mrlsp_100k``:
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numpy as np
@@ -51,7 +50,13 @@ from agents.commitment import (
     choose_root_action,
 )
 from agents.frontier_agent import AssignmentProblem, FrontierAgent
-from agents.learned import DEFAULT_VIEW_WEIGHT, LSA_LSP_COMMIT_MARGIN, LearnedRule, LSPStep
+from agents.learned import (
+    DEFAULT_VIEW_WEIGHT,
+    LSA_LSP_COMMIT_MARGIN,
+    LearnedRule,
+    LSPStep,
+    Weights,
+)
 from agents.mrlsp_search import DEFAULT_EXPLORATION, DEFAULT_SAMPLES, plan
 from mrlsp_env.checks import check_int
 
@@ -201,7 +206,8 @@ class MRLSPAgent(FrontierAgent):
     agent's.
 
     Args:
-        weights: ``"office"``/``"maze"``, a checkpoint path, or ``None`` (the task's world).
+        weights: ``"office"``/``"maze"``, a checkpoint path, or ``None`` (the task's world);
+            a list of those: the mean of their estimates (an ensemble, as LSA-LSP's).
         samples: PO-UCT samples per step (the paper's 15,000).
         exploration: UCB exploration constant [cells] (ref 500).
         max_planning_subgoals: Subgoals the search plans over (ref 7).
@@ -229,7 +235,7 @@ class MRLSPAgent(FrontierAgent):
 
     def __init__(
         self,
-        weights: str | os.PathLike[str] | None = None,
+        weights: Weights = None,
         samples: int = DEFAULT_SAMPLES,
         exploration: float = DEFAULT_EXPLORATION,
         max_planning_subgoals: int = 7,

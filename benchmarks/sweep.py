@@ -100,6 +100,29 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def _split_values(text: str) -> list[str]:
+    """Split ``text`` at the commas outside brackets and quotes.
+
+    ``"('a.pt','b.pt'),office"`` gives ``["('a.pt','b.pt')", "office"]``, so a value may be
+    a tuple or list literal (an ensemble's ``weights``).
+    """
+    parts, depth, quote, start = [], 0, "", 0
+    for k, char in enumerate(text):
+        if quote:
+            quote = "" if char == quote else quote
+        elif char in "'\"":
+            quote = char
+        elif char in "([{":
+            depth += 1
+        elif char in ")]}":
+            depth -= 1
+        elif char == "," and depth == 0:
+            parts.append(text[start:k])
+            start = k + 1
+    parts.append(text[start:])
+    return parts
+
+
 def parse_params(specs: Sequence[str]) -> dict[str, tuple[Any, ...]]:
     """Parse ``["samples=5000,15000", "exploration=100"]`` into name -> values.
 
@@ -111,7 +134,7 @@ def parse_params(specs: Sequence[str]) -> dict[str, tuple[Any, ...]]:
     for spec in specs:
         name, sep, values = spec.partition("=")
         name = name.strip()
-        parts = [v.strip() for v in values.split(",")] if sep else []
+        parts = [v.strip() for v in _split_values(values)] if sep else []
         if not name or not parts or any(not v for v in parts):
             raise ValueError(
                 f"--param {spec!r} is not NAME=VALUE[,VALUE...], e.g. samples=5000,15000"

@@ -468,6 +468,37 @@ def test_estimates_do_not_depend_on_which_frontiers_share_a_batch():
     assert next(estimator.net.parameters()).dtype == torch.float32
 
 
+def test_ensemble_estimate_is_the_mean_of_its_members():
+    from pathlib import Path
+
+    from agents.learning.estimator import EnsembleEstimator
+
+    sweeps = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "sweeps"
+    shipped = SubgoalEstimator.load("office")
+    other = SubgoalEstimator.load(sweeps / "stem_office" / "office_s1.pt")
+    height, width = shipped.net.config.image_shape
+    rng = np.random.default_rng(5)
+    images = rng.integers(0, 256, size=(6, 2 * height, 2 * width, 3), dtype=np.uint8)
+    positions = (rng.normal(size=(6, 4)) * 20).astype(np.float32)
+    a, b = shipped.estimate(images, positions), other.estimate(images, positions)
+    assert not np.allclose(a[0], b[0])  # two different networks
+    mean = EnsembleEstimator([shipped, other]).estimate(images, positions)
+    for k in range(3):
+        np.testing.assert_array_equal(mean[k], (a[k] + b[k]) / 2)
+    alone = EnsembleEstimator([shipped]).estimate(images, positions)
+    for k in range(3):
+        np.testing.assert_array_equal(alone[k], a[k])
+    empty = EnsembleEstimator([shipped]).estimate(images[:0], positions[:0])
+    assert [len(v) for v in empty] == [0, 0, 0]
+    with pytest.raises(ValueError, match="at least one"):
+        EnsembleEstimator([])
+    with pytest.raises(ValueError, match="different worlds"):
+        EnsembleEstimator([shipped, SubgoalEstimator.load("maze")])
+    with_map = SubgoalEstimator.load(sweeps / "map_office" / "office_map_s0.pt")
+    with pytest.raises(ValueError, match="map input"):
+        EnsembleEstimator([shipped, with_map])
+
+
 def test_float32_estimates_are_close_to_float64_and_bad_precision_is_refused():
     # The fast precision runs the trained net itself; it agrees with the float64 copy to
     # float32 accuracy (a logit within 1e-3 makes P_S agree to 2.5e-4).

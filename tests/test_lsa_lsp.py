@@ -110,6 +110,32 @@ def test_clear_errors():
         LSALSPAgent(max_subgoals=0)
 
 
+def test_an_ensemble_of_one_network_twice_decides_as_that_network():
+    # Known property: the mean of identical estimates is that estimate, so the planner's
+    # decisions are the same step for step.
+    from mrlsp_env import make
+
+    def actions(weights):
+        env = make("office", small=True, num_robots=1, camera=True, max_cycles=40)
+        observations, _ = env.reset(seed=1003)
+        agent = LSALSPAgent(weights=weights)
+        agent.reset(TaskInfo.from_env(env))
+        taken = []
+        while env.agents:
+            step = agent.act(observations)
+            taken.append(tuple(sorted(step.items())))
+            observations, *_ = env.step(step)
+        env.close()
+        assert agent.stats["subgoals_evaluated"] > 10  # the network decided these steps
+        return taken
+
+    assert actions(("office", "office")) == actions("office")
+    with pytest.raises(ValueError, match="names no network"):
+        LSALSPAgent(weights=[])
+    with pytest.raises(TypeError, match="a list of those"):
+        LSALSPAgent(weights=["office", 3])
+
+
 def test_tiny_end_to_end_generate_train_plan(tmp_path):
     from agents.learning import generate, train
     from agents.learning.checkpoint import load_checkpoint

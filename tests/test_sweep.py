@@ -77,6 +77,10 @@ def test_parse_params_and_names():
     assert sweep.variant_name("mrlsp", {"samples": 5000, "weights": "maze"}) == (
         "mrlsp[samples=5000,weights='maze']"
     )
+    # Commas inside brackets and quotes belong to one value (an ensemble's weights).
+    assert sweep.parse_params(["weights=('a.pt', 'b.pt'),office,'x,y'"]) == {
+        "weights": (("a.pt", "b.pt"), "office", "x,y")
+    }
     for bad, message in [
         (["samples"], "is not NAME=VALUE"),
         (["samples="], "is not NAME=VALUE"),

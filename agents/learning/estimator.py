@@ -10,6 +10,8 @@ moved by up to 2e-3 cells between a batch and single images, and by 7e-4 cells b
 AVX2 and SSE4.1 kernels, enough to flip a near-tie; in float64 both stay below 1e-11.
 ``precision="float32"`` runs the network as trained instead: faster, but its decisions may
 differ from machine to machine (the golden record and the leaderboard use float64).
+:class:`EnsembleEstimator` averages several networks' estimates (the planners' ``weights``
+may name several checkpoints); it costs one network's time per member.
 :func:`images_to_tensor` is the one conversion from stored images to network input, used
 by training and planning alike.
 
@@ -34,6 +36,7 @@ from agents.learning.model import NetConfig, SubgoalNet
 __all__ = [
     "COST_DECIMALS",
     "LOGIT_DECIMALS",
+    "EnsembleEstimator",
     "PRECISIONS",
     "WEIGHTS_DIR",
     "SubgoalEstimator",
@@ -208,3 +211,60 @@ class SubgoalEstimator:
         costs = np.round(out[:, 1:3], COST_DECIMALS)
         prob = 1.0 / (1.0 + np.exp(-logit))
         return prob, np.maximum(costs[:, 0], 0.0), np.maximum(costs[:, 1], 0.0)
+
+
+class EnsembleEstimator:
+    """The mean estimate of several networks (not in the paper).
+
+    ``P_S`` is the mean of the members' probabilities (not of their logits), ``R_S`` and
+    ``R_E`` the means of their costs; each member's estimate is rounded as
+    :meth:`SubgoalEstimator.estimate` rounds it, so the mean is reproducible in float64.
+    On office validation maps an ensemble of three networks trained on different data
+    removed LSA-LSP's one-robot episodes above 4x the known-map cost, at about twice
+    the network time (``benchmarks/results/sweeps/README.md``).
+
+    Args:
+        members: The estimators, all of one world and all with or all without a map
+            input.
+
+    Raises:
+        ValueError: no members, members of different worlds, or some with a map input
+            and some without.
+    """
+
+    def __init__(self, members: list[SubgoalEstimator] | tuple[SubgoalEstimator, ...]) -> None:
+        """Keep the members."""
+        members = tuple(members)
+        if not members:
+            raise ValueError("an ensemble needs at least one estimator")
+        worlds = sorted({str(m.world) for m in members})
+        if len(worlds) > 1:
+            raise ValueError(f"the ensemble's networks are of different worlds: {worlds}")
+        if len({bool(m.map_context) for m in members}) > 1:
+            raise ValueError(
+                "the ensemble mixes networks with and without a map input (map_context); "
+                "give networks of one kind"
+            )
+        self.members = members
+        self.world = members[0].world
+        self.map_context = bool(members[0].map_context)
+
+    @classmethod
+    def load(
+        cls,
+        sources: list[str | os.PathLike[str]] | tuple[str | os.PathLike[str], ...],
+        precision: str = "float64",
+    ) -> EnsembleEstimator:
+        """Load every source (as :meth:`SubgoalEstimator.load`) into one ensemble."""
+        return cls([SubgoalEstimator.load(source, precision) for source in sources])
+
+    def estimate(
+        self, images: np.ndarray, positions: np.ndarray, maps: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(prob_feasible, success_cost, exploration_cost)``: the members' means.
+
+        Arguments and errors as :meth:`SubgoalEstimator.estimate`.
+        """
+        outs = [member.estimate(images, positions, maps) for member in self.members]
+        prob, success, exploration = (np.mean([out[k] for out in outs], axis=0) for k in range(3))
+        return prob, success, exploration
