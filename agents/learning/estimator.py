@@ -219,9 +219,10 @@ class EnsembleEstimator:
     ``P_S`` is the mean of the members' probabilities (not of their logits), ``R_S`` and
     ``R_E`` the means of their costs; each member's estimate is rounded as
     :meth:`SubgoalEstimator.estimate` rounds it, so the mean is reproducible in float64.
-    On office validation maps an ensemble of three networks trained on different data
-    removed LSA-LSP's one-robot episodes above 4x the known-map cost, at about twice
-    the network time (``benchmarks/results/sweeps/README.md``).
+    On office validation maps an ensemble of three networks removed LSA-LSP's one-robot
+    episodes above 4x the known-map cost, but teams did not gain, and the network time
+    was about three networks' (``benchmarks/results/sweeps/README.md``), so the shipped
+    planners use one network.
 
     Args:
         members: The estimators, all of one world and all with or all without a map
