@@ -19,7 +19,6 @@ same decision code) by :func:`stem_office.compare.compare`. Writes ``compare.md`
 Run from the repository root: ``python benchmarks/results/sweeps/inflated_data_office/compare.py``.
 """
 
-import importlib.util
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -30,16 +29,9 @@ NETS = {
 }
 
 
-def _stem_compare():
-    path = HERE.parent / "stem_office" / "compare.py"
-    spec = importlib.util.spec_from_file_location("stem_office_compare", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 if __name__ == "__main__":
-    stem = _stem_compare()
+    from benchmarks.results.sweeps.stem_office import compare as stem
+
     stem.compare(
         NETS,
         HERE,

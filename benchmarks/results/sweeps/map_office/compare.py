@@ -13,7 +13,6 @@ architecture without the map, trained on the same samples (``stem_office/``). Wr
 Run from the repository root: ``python benchmarks/results/sweeps/map_office/compare.py``.
 """
 
-import importlib.util
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -25,16 +24,9 @@ NETS = {
 }
 
 
-def _stem_compare():
-    path = HERE.parent / "stem_office" / "compare.py"
-    spec = importlib.util.spec_from_file_location("stem_office_compare", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 if __name__ == "__main__":
-    stem = _stem_compare()
+    from benchmarks.results.sweeps.stem_office import compare as stem
+
     nets = {"s1": stem.NETS["s1"], **NETS}
     title = "# Office networks with map context, validation maps 1500-1599"
     stem.compare(nets, HERE, title, __file__, dirs={"s1": stem.HERE})
