@@ -1,10 +1,12 @@
 """Office validation sweep with an ensemble of subgoal networks (an experiment, issue 15).
 
 The planners take the mean of the members' ``P_S``, ``R_S`` and ``R_E`` (probabilities,
-not logits, are averaged). The package has no ensemble estimator; this script patches
-``agents.learned._estimator`` so that ``weights='ensemble'`` loads the members named by
-``--members`` and runs ``benchmarks.sweep`` in this process (``--workers 0``, so the patch
-holds). Example:
+not logits, are averaged). The package had no ensemble estimator when these sweeps ran;
+this script patches ``agents.learned._estimator`` so that ``weights='ensemble'`` loads the
+members named by ``--members`` and runs ``benchmarks.sweep`` in this process (``--workers
+0``, so the patch holds). Today ``--param "weights=('a.pt','b.pt','c.pt')"`` does the same
+(:class:`agents.learning.estimator.EnsembleEstimator`): on seeds 1514 and 1541 it gave these
+records' costs and step counts exactly. Example:
 
     S=benchmarks/results/sweeps
     python $S/inflated_data_office/ensemble.py --members agents/learning/weights/office.pt
