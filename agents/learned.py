@@ -98,12 +98,12 @@ def _check_weights(weights: Any) -> None:
         TypeError: a source that is not a string or path.
         ValueError: an empty list or tuple.
     """
-    sources = weights if isinstance(weights, (list, tuple)) else [weights]
-    if isinstance(weights, (list, tuple)) and not weights:
+    if weights is None:
+        return
+    sources = list(weights) if isinstance(weights, (list, tuple)) else [weights]
+    if not sources:
         raise ValueError("weights names no network; give one or more")
     for source in sources:
-        if source is None and not isinstance(weights, (list, tuple)):
-            continue
         if not isinstance(source, (str, os.PathLike)):
             raise TypeError(
                 "weights must be 'office'/'maze', a checkpoint path, or a list of those "

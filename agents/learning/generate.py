@@ -228,21 +228,21 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     while env.agents:
         view = team_view(observations, task)
         frontiers = tracker.update(view.known, radius)
-        if radius > 0 and not _any_usable(view, frontiers):
+        distances = _distances(view, frontiers) if radius > 0 else None
+        if distances is not None and not distances[2].any():
             # As the planners do: no inflated frontier is left to explore, so DESIGN.md's
             # frontiers of the raw map from now on.
             radius = 0.0
             frontiers = tracker.update(view.known, radius)
+            distances = None
         new = [k for k, f in enumerate(frontiers) if int(f.id) not in seen]
         seen.update(int(f.id) for f in frontiers)
         if new:
-            dist = subgoals.subgoal_distances(view.known, view.cells, frontiers, view.goal_cell)
-            to_frontier = np.asarray(dist.robot_to_frontier)
-            to_goal = np.asarray(dist.frontier_to_goal)
+            if distances is None:
+                distances = _distances(view, frontiers)
+            to_frontier, to_goal, reachable = distances
             closest = np.argmin(to_frontier, axis=0)
-            usable = [
-                k for k in new if np.isfinite(to_goal[k]) and np.isfinite(to_frontier[:, k]).any()
-            ]
+            usable = [k for k in new if reachable[k]]
             for robot in sorted({int(closest[k]) for k in usable}):
                 mine = [k for k in usable if int(closest[k]) == robot]
                 labels = subgoal_labels(
@@ -291,18 +291,23 @@ def generate_map(settings: GenerateSettings, seed: int) -> dict[str, np.ndarray]
     return out
 
 
-def _any_usable(view: Any, frontiers: Sequence[Any]) -> bool:
-    """Whether some robot reaches one of ``frontiers`` and the goal is reachable from it."""
+def _distances(view: Any, frontiers: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Robot -> frontier and frontier -> goal distances, and which frontiers count.
+
+    Returns:
+        ``float64[n, m]``, ``float64[m]`` [cells] and ``bool[m]``: some robot reaches the
+        frontier and the goal is reachable from it.
+    """
     from mrlsp_env import subgoals
 
     if not frontiers:
-        return False
+        return np.zeros((len(view.cells), 0)), np.zeros(0), np.zeros(0, dtype=bool)
     dist = subgoals.subgoal_distances(
         view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
     )
     to_frontier = np.asarray(dist.robot_to_frontier)
     to_goal = np.asarray(dist.frontier_to_goal)
-    return bool((np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)).any())
+    return to_frontier, to_goal, np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
 
 
 def _stack(
