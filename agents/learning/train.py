@@ -33,6 +33,7 @@ import numpy as np
 import torch
 
 from agents.learning.checkpoint import save_checkpoint
+from agents.learning.distill import load_teachers, teacher_labels
 from agents.learning.estimator import images_to_tensor, maps_to_tensor
 from agents.learning.features import MAP_CONTEXT_SCALES, MAP_CONTEXT_SIZE
 from agents.learning.generate import MANIFEST_FILE, MAP_FIELD, check_world_version, load_shards
@@ -41,7 +42,14 @@ from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
 from mrlsp_env.checks import check_int
 from mrlsp_env.progress import progress_bar
 
-__all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
+__all__ = [
+    "TrainSettings",
+    "evaluate",
+    "main",
+    "roc_auc",
+    "split_maps",
+    "train",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -61,6 +69,10 @@ class TrainSettings:
         max_samples: Use at most this many training samples (a seeded random subset);
             0 uses all.
         net: The architecture.
+        teachers: Checkpoints (or ``"office"``/``"maze"``) of trained networks whose mean
+            estimate replaces the training samples' labels (distillation, not in the
+            paper; see :func:`teacher_labels`); empty trains on the labels as generated.
+            Validation metrics always use the generated labels.
     """
 
     epochs: int = 8
@@ -72,6 +84,7 @@ class TrainSettings:
     threads: int = 2
     max_samples: int = 0
     net: NetConfig = field(default_factory=NetConfig)
+    teachers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Check the fields."""
@@ -86,6 +99,13 @@ class TrainSettings:
             )
         if self.max_samples < 0:
             raise ValueError(f"max_samples must be >= 0, got {self.max_samples}")
+        if isinstance(self.teachers, (str, os.PathLike)) or not all(
+            isinstance(t, (str, os.PathLike)) for t in self.teachers
+        ):
+            raise ValueError(
+                f"teachers must be a sequence of checkpoint paths, got {self.teachers!r}"
+            )
+        object.__setattr__(self, "teachers", tuple(str(t) for t in self.teachers))
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready settings."""
@@ -279,6 +299,7 @@ def train(
     data_settings = manifests[0]["settings"]
     world = data_settings["world"]
     resolution = _resolution_m(data_settings)
+    teachers = load_teachers(settings.teachers, world) if settings.teachers else None
     train_maps, val_maps = split_maps(seeds, settings.val_fraction, settings.seed)
     parts = [load_shards(folder) for folder in folders]
     has_maps = all(MAP_FIELD in p for p in parts)
@@ -307,6 +328,18 @@ def train(
         raise ValueError(
             f"{', '.join(map(str, folders))}: the split left {len(train_data)} training and "
             f"{len(val_data)} validation samples; generate more maps"
+        )
+    distillation = None
+    if teachers is not None:
+        distilled = time.perf_counter()
+        distillation = {"teachers": list(settings.teachers)}
+        distillation.update(teacher_labels(train_data, teachers))
+        distillation["wall_s"] = round(time.perf_counter() - distilled, 1)
+        _log.info(
+            "teacher labels for %d samples in %.0f s (agreement with the labels %.3f)",
+            distillation["samples"],
+            distillation["wall_s"],
+            distillation["agreement"],
         )
     net = SubgoalNet(settings.net)
     optimiser = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
@@ -371,6 +404,7 @@ def train(
             "val_samples": len(val_data),
         },
         "training": settings.to_json(),
+        "distillation": distillation,
         "history": history,
         "final": history[-1],
         "train_wall_s": round(time.perf_counter() - started, 1),
@@ -465,6 +499,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="the network also takes the team map around each subgoal (data made with "
         "generate --map-context; not in the paper)",
     )
+    parser.add_argument(
+        "--teachers",
+        nargs="+",
+        default=(),
+        metavar="WEIGHTS",
+        help="train on the mean estimate of these trained networks instead of the "
+        "generated labels (distillation; not in the paper)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -478,6 +520,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             threads=args.threads,
             max_samples=args.max_samples,
             net=_net_config(defaults.net, args.stem_stride, args.map_context),
+            teachers=tuple(args.teachers),
         )
         metadata = train(args.data, args.out, settings, not args.no_progress)
     except (ValueError, FileNotFoundError) as err:
