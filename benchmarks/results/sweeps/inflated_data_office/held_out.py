@@ -30,16 +30,22 @@ MEMBERS = {
 }
 
 
-def main() -> None:
-    """Score each network and the ensemble on both held-out sets; write held_out.md."""
+def main(extra: dict[str, str] | None = None, here: Path = HERE, script: str = __file__) -> None:
+    """Score each network and the ensemble on both held-out sets; write held_out.md.
+
+    ``extra`` (name: checkpoint) are scored too, after the ensemble, and must hold out the
+    same maps; ``held_out.md`` is written in ``here``, naming ``script`` as its command.
+    """
     raw, inflated = sys.argv[1:3]
     held = None
-    for path in MEMBERS.values():
+    for path in [*MEMBERS.values(), *(extra or {}).values()]:
         maps = load_checkpoint(path)[1]["metadata"]["split"]["val_maps"]
-        assert held is None or maps == held, "the members hold out different maps"
+        assert held is None or maps == held, "the networks hold out different maps"
         held = maps
     estimators = {name: SubgoalEstimator.load(path) for name, path in MEMBERS.items()}
     estimators["ensemble"] = EnsembleEstimator(list(estimators.values()))
+    for name, path in (extra or {}).items():
+        estimators[name] = SubgoalEstimator.load(path)
     rows = ["| network | DESIGN.md frontiers | planners' frontiers |", "|---|---:|---:|"]
     scores = {}
     for label, folder in (("raw", raw), ("inflated", inflated)):
@@ -59,14 +65,15 @@ def main() -> None:
         [
             "# Held-out P_S ROC-AUC, office (50 maps of 1000-1499 that no member trained on)",
             "",
-            f"Made by `python {Path(__file__).relative_to(SWEEPS.parents[2])} {raw} {inflated}`"
+            f"Made by `python {Path(script).resolve().relative_to(SWEEPS.parents[2])} {raw}"
+            f" {inflated}`"
             f" (module docstring); {scores[('n', 'raw')]:,} and {scores[('n', 'inflated')]:,}"
             " samples.",
             "",
             *rows,
         ]
     )
-    atomic_write_text(HERE / "held_out.md", text + "\n")
+    atomic_write_text(here / "held_out.md", text + "\n")
     print(text)
 
 
