@@ -69,8 +69,19 @@ def test_teachers_of_another_world_or_bad_settings_are_refused():
         distill.load_teachers(["maze"], "office")
     with pytest.raises(FileNotFoundError):
         distill.load_teachers(["/nonexistent/net.pt"], "office")
+    with_map = distill.load_teachers([str(SWEEPS / "map_office" / "office_map_s0.pt")], "office")
+    data = _data(2)
+    before = {name: value.clone() for name, value in data.fields.items()}
+    with pytest.raises(ValueError, match="take map crops"):
+        distill.teacher_labels(data, with_map)
+    for name, value in before.items():  # nothing half-applied
+        assert torch.equal(data.fields[name], value)
     with pytest.raises(ValueError, match="sequence of checkpoint paths"):
         train.TrainSettings(teachers="office")
+    with pytest.raises(ValueError, match="sequence of checkpoint paths"):
+        train.TrainSettings(teachers=5)
+    with pytest.raises(ValueError, match="sequence of checkpoint paths"):
+        train.TrainSettings(teachers=("office", 3))
     assert train.TrainSettings(teachers=[Path("a.pt")]).teachers == ("a.pt",)
 
 

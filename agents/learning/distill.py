@@ -62,10 +62,13 @@ def teacher_labels(
         ``P_S`` agrees with the generated label at 0.5.
 
     Raises:
-        ValueError: teachers that take map crops when the data holds none.
+        ValueError: teachers that take map crops when ``data`` holds none.
     """
     if ensemble.map_context and data.maps is None:
-        raise ValueError("the teachers take map crops; the data holds none")
+        raise ValueError(
+            "the teachers take map crops, which this run does not load: train a network "
+            "with --map-context on data made with --map-context"
+        )
     outs: list[tuple[np.ndarray, ...]] = []
     with torch.inference_mode():
         for start in range(0, len(data), batch_size):

@@ -42,14 +42,7 @@ from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
 from mrlsp_env.checks import check_int
 from mrlsp_env.progress import progress_bar
 
-__all__ = [
-    "TrainSettings",
-    "evaluate",
-    "main",
-    "roc_auc",
-    "split_maps",
-    "train",
-]
+__all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
 
 _log = logging.getLogger(__name__)
 
@@ -71,7 +64,8 @@ class TrainSettings:
         net: The architecture.
         teachers: Checkpoints (or ``"office"``/``"maze"``) of trained networks whose mean
             estimate replaces the training samples' labels (distillation, not in the
-            paper; see :func:`teacher_labels`); empty trains on the labels as generated.
+            paper; :func:`agents.learning.distill.teacher_labels`); empty trains on the
+            labels as generated.
             Validation metrics always use the generated labels.
     """
 
@@ -99,7 +93,7 @@ class TrainSettings:
             )
         if self.max_samples < 0:
             raise ValueError(f"max_samples must be >= 0, got {self.max_samples}")
-        if isinstance(self.teachers, (str, os.PathLike)) or not all(
+        if not isinstance(self.teachers, (list, tuple)) or not all(
             isinstance(t, (str, os.PathLike)) for t in self.teachers
         ):
             raise ValueError(
