@@ -109,3 +109,16 @@ def test_training_on_teachers_records_them_and_validates_on_generated_labels(tmp
     a = torch.load(tmp_path / "student.pt", weights_only=True)["sha256"]
     b = torch.load(tmp_path / "plain.pt", weights_only=True)["sha256"]
     assert a != b
+
+
+def test_model_card_names_the_teachers_of_a_distilled_network():
+    from agents.learning import card
+    from agents.learning.estimator import shipped_weights
+
+    distilled = SWEEPS / "distilled_office" / "office_distilled.pt"
+    lines = card._world_section("office", distilled, Path("/nonexistent"))
+    label = [line for line in lines if line.startswith("- Labels (distillation")]
+    assert len(label) == 1 and "mean estimate of 3 networks" in label[0]
+    assert "`agents/learning/weights/office.pt`" in label[0] and "87.7%" in label[0]
+    shipped = card._world_section("office", shipped_weights("office"), Path("/nonexistent"))
+    assert not any(line.startswith("- Labels (distillation") for line in shipped)

@@ -89,6 +89,18 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
         f"({split['val_samples']:,} samples).",
         f"- Training time: {meta['train_wall_s'] / 60:.1f} min wall on this machine "
         "(including loading the data and the per-epoch validation).",
+    ]
+    distillation = meta.get("distillation")
+    if distillation:
+        teachers = distillation["teachers"]
+        lines.append(
+            f"- Labels (distillation, not in the paper): each training sample's labels are "
+            f"the mean estimate of {len(teachers)} network{'s' if len(teachers) != 1 else ''}"
+            f" ({', '.join(f'`{t}`' for t in teachers)}; `agents/learning/distill.py`), "
+            f"whose `P_S` agreed with the generated label on {distillation['agreement']:.1%}"
+            " of them; the validation metrics score the generated labels."
+        )
+    lines += [
         "",
         "| epoch | lr | train loss | val loss | val P_S ROC-AUC | val P_S accuracy |"
         " val R_S MAE [m] | val R_E MAE [m] | epoch [s] |",
