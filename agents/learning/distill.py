@@ -70,17 +70,14 @@ def teacher_labels(
             "with --map-context on data made with --map-context"
         )
     outs: list[tuple[np.ndarray, ...]] = []
-    with torch.inference_mode():
-        for start in range(0, len(data), batch_size):
-            stop = min(start + batch_size, len(data))
-            maps = None if not ensemble.map_context else data.maps[start:stop].numpy()
-            outs.append(
-                ensemble.estimate(
-                    data.images[start:stop].numpy(),
-                    data.fields["positions"][start:stop].numpy(),
-                    maps,
-                )
+    for start in range(0, len(data), batch_size):
+        stop = min(start + batch_size, len(data))
+        maps = None if not ensemble.map_context else data.maps[start:stop].numpy()
+        outs.append(
+            ensemble.estimate(
+                data.images[start:stop].numpy(), data.fields["positions"][start:stop].numpy(), maps
             )
+        )
     prob, success, exploration = (np.concatenate([o[k] for o in outs]) for k in range(3))
     label = data.fields["prob_feasible"].numpy() > 0.5
     weight = data.fields["positive_weight"] + data.fields["negative_weight"]

@@ -4,9 +4,11 @@ The planners take the mean of the members' ``P_S``, ``R_S`` and ``R_E`` (probabi
 not logits, are averaged). The package had no ensemble estimator when these sweeps ran;
 this script patches ``agents.learned._estimator`` so that ``weights='ensemble'`` loads the
 members named by ``--members`` and runs ``benchmarks.sweep`` in this process (``--workers
-0``, so the patch holds). Today ``--param "weights=('a.pt','b.pt','c.pt')"`` does the same
-(:class:`agents.learning.estimator.EnsembleEstimator`): on seeds 1514 and 1541 it gave these
-records' costs and step counts exactly. Example:
+0``, so the patch holds). The records were made with a mean class of its own, since
+replaced by the package's :class:`agents.learning.estimator.EnsembleEstimator`, which takes
+the same mean; ``--param "weights=('a.pt','b.pt','c.pt')"`` does the same without this
+script, and on seeds 1514 and 1541 it gave these records' costs and step counts
+exactly. Example:
 
     S=benchmarks/results/sweeps
     python $S/inflated_data_office/ensemble.py --members agents/learning/weights/office.pt
@@ -21,23 +23,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
-
-class EnsembleEstimator:
-    """The mean of several :class:`~agents.learning.estimator.SubgoalEstimator` outputs."""
-
-    def __init__(self, members: list) -> None:
-        """Keep the member estimators (none of them may take map crops)."""
-        self.members = members
-        self.map_context = False
-        self.threads = None
-
-    def estimate(self, images, positions, maps=None):
-        """``(P_S, R_S, R_E)``: the members' means."""
-        outs = [m.estimate(images, positions, maps) for m in self.members]
-        return tuple(np.mean([o[k] for o in outs], axis=0) for k in range(3))
-
 
 def main() -> int:
     """Patch the estimator loader and run the sweep given after ``--``."""
@@ -47,10 +32,10 @@ def main() -> int:
     parser.add_argument("--members", nargs="+", required=True)
     args = parser.parse_args(argv[:split])
     from agents import learned
-    from agents.learning.estimator import SubgoalEstimator
+    from agents.learning.estimator import EnsembleEstimator
     from benchmarks import sweep
 
-    ensemble = EnsembleEstimator([SubgoalEstimator.load(p) for p in args.members])
+    ensemble = EnsembleEstimator.load(args.members)
     original = learned._estimator
     learned._estimator = lambda source: ensemble if str(source) == "ensemble" else original(source)
     return sweep.main([*argv[split + 1 :], "--param", "weights=ensemble", "--workers", "0"])
