@@ -242,13 +242,15 @@ def subgoal_loss(
     exploration_cost: torch.Tensor,
     positive_weight: torch.Tensor,
     negative_weight: torch.Tensor,
+    success_weight: float = 1.0,
 ) -> torch.Tensor:
     """Loss of a batch (DESIGN.md section 7; mean over the batch).
 
     Weighted binary cross-entropy on ``P_S`` (positives weighted by ``positive_weight``,
     negatives by ``negative_weight``), plus the squared error of ``R_S`` on positives
     over ``100^2`` and of ``R_E`` on negatives over ``200^2`` (the latter weighted by the
-    negative weight, ref).
+    negative weight, ref). ``success_weight`` multiplies the ``R_S`` term (1: the
+    reference; not in the paper otherwise).
     """
     logit, success, exploration = output[:, 0], output[:, 1], output[:, 2]
     positive = prob_feasible
@@ -257,7 +259,9 @@ def subgoal_loss(
         positive * positive_weight * nn.functional.logsigmoid(logit)
         + negative * negative_weight * nn.functional.logsigmoid(-logit)
     )
-    success_err = positive * (success - success_cost) ** 2 / COST_SCALE["success"] ** 2
+    success_err = (
+        success_weight * positive * (success - success_cost) ** 2 / COST_SCALE["success"] ** 2
+    )
     exploration_err = (
         negative
         * negative_weight

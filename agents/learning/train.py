@@ -39,7 +39,7 @@ from agents.learning.features import MAP_CONTEXT_SCALES, MAP_CONTEXT_SIZE
 from agents.learning.generate import MANIFEST_FILE, MAP_FIELD, check_world_version, load_shards
 from agents.learning.labels import LABEL_FIELDS
 from agents.learning.model import NetConfig, SubgoalNet, subgoal_loss
-from mrlsp_env.checks import check_int
+from mrlsp_env.checks import check_int, check_number
 from mrlsp_env.progress import progress_bar
 
 __all__ = ["TrainSettings", "evaluate", "main", "roc_auc", "split_maps", "train"]
@@ -67,6 +67,9 @@ class TrainSettings:
             paper; :func:`agents.learning.distill.teacher_labels`); empty trains on the
             labels as generated.
             Validation metrics always use the generated labels.
+        success_weight: Factor on the loss's ``R_S`` term, ``> 0`` (1: the reference
+            loss; larger asks the shared layers for better success costs, not in the
+            paper). The validation loss uses the same factor.
     """
 
     epochs: int = 8
@@ -79,6 +82,7 @@ class TrainSettings:
     max_samples: int = 0
     net: NetConfig = field(default_factory=NetConfig)
     teachers: tuple[str, ...] = ()
+    success_weight: float = 1.0
 
     def __post_init__(self) -> None:
         """Check the fields."""
@@ -100,6 +104,8 @@ class TrainSettings:
                 f"teachers must be a sequence of checkpoint paths, got {self.teachers!r}"
             )
         object.__setattr__(self, "teachers", tuple(str(t) for t in self.teachers))
+        check_number("success_weight", self.success_weight, above=0)
+        object.__setattr__(self, "success_weight", float(self.success_weight))
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready settings."""
@@ -175,9 +181,16 @@ class _Tensors:
 
 
 def evaluate(
-    net: SubgoalNet, data: _Tensors, resolution_m: float, batch_size: int = 256
+    net: SubgoalNet,
+    data: _Tensors,
+    resolution_m: float,
+    batch_size: int = 256,
+    success_weight: float = 1.0,
 ) -> dict[str, float]:
-    """Validation metrics of ``net`` on ``data`` (loss, AUC, accuracy, MAE in metres)."""
+    """Validation metrics of ``net`` on ``data`` (loss, AUC, accuracy, MAE in metres).
+
+    ``success_weight``: the loss's factor on ``R_S`` (:func:`subgoal_loss`).
+    """
     net.eval()
     outputs, losses = [], []
     with torch.inference_mode():
@@ -185,7 +198,7 @@ def evaluate(
             rows = torch.arange(start, min(start + batch_size, len(data)))
             x, pos, maps, *labels = data.batch(rows, net.config)
             out = net(x, pos, maps)
-            losses.append(float(subgoal_loss(out, *labels)) * len(rows))
+            losses.append(float(subgoal_loss(out, *labels, success_weight)) * len(rows))
             outputs.append(out.numpy())
     out = np.concatenate(outputs) if outputs else np.zeros((0, 3))
     label = data.fields["prob_feasible"].numpy() > 0.5
@@ -354,7 +367,7 @@ def train(
         for k in range(steps_per_epoch):
             rows = order[k * settings.batch_size : (k + 1) * settings.batch_size]
             x, pos, maps, *labels = train_data.batch(rows, settings.net)
-            loss = subgoal_loss(net(x, pos, maps), *labels)
+            loss = subgoal_loss(net(x, pos, maps), *labels, settings.success_weight)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
@@ -365,7 +378,7 @@ def train(
         bar.close()
         lr = optimiser.param_groups[0]["lr"]
         schedule.step()
-        metrics = evaluate(net, val_data, resolution)
+        metrics = evaluate(net, val_data, resolution, success_weight=settings.success_weight)
         record = {
             "epoch": epoch + 1,
             "lr": lr,
@@ -501,6 +514,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="train on the mean estimate of these trained networks instead of the "
         "generated labels (distillation; not in the paper)",
     )
+    parser.add_argument(
+        "--success-weight",
+        type=float,
+        default=defaults.success_weight,
+        help="factor on the loss's R_S term (default 1: the reference loss; not in the paper)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -515,6 +534,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             max_samples=args.max_samples,
             net=_net_config(defaults.net, args.stem_stride, args.map_context),
             teachers=tuple(args.teachers),
+            success_weight=args.success_weight,
         )
         metadata = train(args.data, args.out, settings, not args.no_progress)
     except (ValueError, FileNotFoundError) as err:
