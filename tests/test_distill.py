@@ -122,3 +122,16 @@ def test_model_card_names_the_teachers_of_a_distilled_network():
     assert "`agents/learning/weights/office.pt`" in label[0] and "87.7%" in label[0]
     shipped = card._world_section("office", shipped_weights("office"), Path("/nonexistent"))
     assert not any(line.startswith("- Labels (distillation") for line in shipped)
+
+
+def test_model_card_names_a_heavier_success_cost_term():
+    from agents.learning import card
+    from agents.learning.estimator import shipped_weights
+
+    weighted = SWEEPS / "success_weight_office" / "office_sw4.pt"
+    lines = card._world_section("office", weighted, Path("/nonexistent"))
+    loss = [line for line in lines if line.startswith("- Loss (not in the paper)")]
+    assert len(loss) == 1 and "weighted x 4 " in loss[0]
+    assert any("--success-weight 4" in line for line in lines)
+    shipped = card._world_section("office", shipped_weights("office"), Path("/nonexistent"))
+    assert not any(line.startswith("- Loss (not in the paper)") for line in shipped)

@@ -167,26 +167,18 @@ def test_net_shapes_and_loss_terms():
     assert out.shape == (4, 3)
     # Loss terms by hand: logit 0 -> log 2 per sample in the cross-entropy.
     output = torch.tensor([[0.0, 110.0, 0.0], [0.0, 0.0, 400.0]])
-    loss = model.subgoal_loss(
-        output,
-        prob_feasible=torch.tensor([1.0, 0.0]),
-        success_cost=torch.tensor([10.0, 0.0]),
-        exploration_cost=torch.tensor([0.0, 0.0]),
-        positive_weight=torch.tensor([2.0, 0.0]),
-        negative_weight=torch.tensor([0.0, 0.5]),
-    )
+    labels = {
+        "prob_feasible": torch.tensor([1.0, 0.0]),
+        "success_cost": torch.tensor([10.0, 0.0]),
+        "exploration_cost": torch.tensor([0.0, 0.0]),
+        "positive_weight": torch.tensor([2.0, 0.0]),
+        "negative_weight": torch.tensor([0.0, 0.5]),
+    }
+    loss = model.subgoal_loss(output, **labels)
     expected = (2 * math.log(2) + 1.0 + 0.5 * math.log(2) + 0.5 * 4.0) / 2
     assert float(loss) == pytest.approx(expected, rel=1e-6)
     # success_weight scales the R_S term alone: (110 - 10)^2 / 100^2 = 1.0 becomes 3.0.
-    weighted = model.subgoal_loss(
-        output,
-        prob_feasible=torch.tensor([1.0, 0.0]),
-        success_cost=torch.tensor([10.0, 0.0]),
-        exploration_cost=torch.tensor([0.0, 0.0]),
-        positive_weight=torch.tensor([2.0, 0.0]),
-        negative_weight=torch.tensor([0.0, 0.5]),
-        success_weight=3.0,
-    )
+    weighted = model.subgoal_loss(output, **labels, success_weight=3.0)
     assert float(weighted) == pytest.approx(expected + 2.0 / 2, rel=1e-6)
     for bad in (0, -1.0, float("nan")):
         with pytest.raises(ValueError, match="success_weight"):

@@ -90,6 +90,12 @@ def _world_section(world: str, path: Path, data_root: Path) -> list[str]:
         f"- Training time: {meta['train_wall_s'] / 60:.1f} min wall on this machine "
         "(including loading the data and the per-epoch validation).",
     ]
+    success_weight = float(training.get("success_weight", 1.0))
+    if success_weight != 1.0:
+        lines.append(
+            f"- Loss (not in the paper): the `R_S` term weighted x {success_weight:g} "
+            "(`--success-weight`); the loss columns below include that factor."
+        )
     distillation = meta.get("distillation")
     if distillation:
         teachers = distillation["teachers"]
