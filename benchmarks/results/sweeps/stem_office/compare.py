@@ -13,7 +13,7 @@ Run from the repository root: ``python benchmarks/results/sweeps/stem_office/com
 """
 
 import statistics as st
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from scipy import stats
@@ -40,6 +40,25 @@ def _records(path: Path) -> dict:
         for r in load_results(path)
         if r["world"] == "office"
     }
+
+
+def tail_cells(
+    seeds: Sequence[int], cost: Sequence[float], ref: Sequence[float] | None, known: Mapping
+) -> str:
+    """The table cells after the failures: tail, worst ratio, and pairing against ``ref``.
+
+    Episodes above 4x the known map ``known`` (seed: cost), the worst ratio to it, and
+    against ``ref`` (``None``: the reference row itself, left blank) the seeds better /
+    worse and the paired t-test p.
+    """
+    over = [s for s, c in zip(seeds, cost, strict=True) if c > 4 * known[s]]
+    worst = max(c / known[s] for s, c in zip(seeds, cost, strict=True))
+    vs = p = ""
+    if ref is not None:
+        better = sum(c < r - 1e-9 for c, r in zip(cost, ref, strict=True))
+        worse = sum(c > r + 1e-9 for c, r in zip(cost, ref, strict=True))
+        vs, p = f"{better} / {worse}", f"{stats.ttest_rel(cost, ref).pvalue:.3f}"
+    return f"{len(over)} ({', '.join(map(str, over)) or '-'}) | {worst:.2f} | {vs} | {p} |"
 
 
 def main() -> None:
@@ -108,18 +127,9 @@ def compare(
             cost = [recs[(planner, robots, s)]["cost_m"] for s in seeds]
             ref = [nets["shipped"][(planner, robots, s)]["cost_m"] for s in seeds]
             fails = sum(not recs[(planner, robots, s)]["success"] for s in seeds)
-            over = [s for s, c in zip(seeds, cost, strict=True) if c > 4 * known[s]]
-            worst = max(c / known[s] for s, c in zip(seeds, cost, strict=True))
-            if name == "shipped":
-                vs, p = "", ""
-            else:
-                better = sum(c < r - 1e-9 for c, r in zip(cost, ref, strict=True))
-                worse = sum(c > r + 1e-9 for c, r in zip(cost, ref, strict=True))
-                vs, p = f"{better} / {worse}", f"{stats.ttest_rel(cost, ref).pvalue:.3f}"
             lines.append(
                 f"| {planner} | {robots} | `{name}` | {st.mean(cost):.1f} | {st.median(cost):.1f} |"
-                f" {fails} | {len(over)} ({', '.join(map(str, over)) or '-'}) | {worst:.2f} |"
-                f" {vs} | {p} |"
+                f" {fails} | {tail_cells(seeds, cost, None if name == 'shipped' else ref, known)}"
             )
     lines += [
         "",

@@ -20,9 +20,8 @@ benchmarks/results/sweeps/success_weight_office/compare.py``.
 import statistics as st
 from pathlib import Path
 
-from scipy import stats
-
 from benchmarks.records import load_results
+from benchmarks.results.sweeps.stem_office.compare import tail_cells
 from mrlsp_env.io import atomic_write_text
 
 HERE = Path(__file__).resolve().parent
@@ -79,19 +78,11 @@ def main() -> None:
             cost = [records[s][0] for s in seeds]
             ref = [shipped[s][0] for s in seeds]
             failures = sum(not records[s][1] for s in seeds)
-            over = [s for s, c in zip(seeds, cost, strict=True) if c > 4 * known[s]]
-            worst = max(c / known[s] for s, c in zip(seeds, cost, strict=True))
             means[(planner, robots, "true R_S" if "R_S'" in label else label)] = st.mean(cost)
-            if records is shipped:
-                vs = p = ""
-            else:
-                better = sum(c < r - 1e-9 for c, r in zip(cost, ref, strict=True))
-                worse = sum(c > r + 1e-9 for c, r in zip(cost, ref, strict=True))
-                vs, p = f"{better} / {worse}", f"{stats.ttest_rel(cost, ref).pvalue:.3f}"
+            paired = None if records is shipped else ref
             lines.append(
                 f"| {planner} | {robots} | `{label}` | {st.mean(cost):.1f} |"
-                f" {st.median(cost):.1f} | {failures} | {len(over)}"
-                f" ({', '.join(map(str, over)) or '-'}) | {worst:.2f} | {vs} | {p} |"
+                f" {st.median(cost):.1f} | {failures} | {tail_cells(seeds, cost, paired, known)}"
             )
     lines += [
         "",
