@@ -5,7 +5,8 @@ Every network here was trained with split seed 0 on seeds 1000-1499 and holds ou
 data (``data/office``, DESIGN.md's frontiers): ``P_S`` ROC-AUC, and the error of ``R_S``
 on the feasible samples, overall and by the size of the true ``R_S`` (the extra cost
 beyond the optimistic distance), where a network that reads every hallway as short is
-wrong. ``map_s0``, the network of ``map_office/`` that also sees the team map around the
+wrong, and the share of feasible samples whose ``R_S`` is read 25 m or more too long or
+too short. ``map_s0``, the network of ``map_office/`` that also sees the team map around the
 subgoal, is scored on the same samples with their map crops (``data/office_map``, made
 by the same command with ``--map-context``). Writes ``held_out.md``.
 
@@ -36,6 +37,8 @@ NETWORKS = {
 #: Bins of the true R_S [m] (office cells are 0.5 m).
 BINS_M = ((0.0, 5.0), (5.0, 20.0), (20.0, 50.0), (50.0, float("inf")))
 RESOLUTION_M = 0.5
+#: An R_S error this large [m] counts as gross (the length of a room's side or more).
+GROSS_M = 25.0
 
 
 def main() -> None:
@@ -53,10 +56,14 @@ def main() -> None:
     feasible = data["prob_feasible"] > 0.5
     truth = data["success_cost"][feasible] * RESOLUTION_M
     bins = [(lo <= truth) & (truth < hi) for lo, hi in BINS_M]
-    head = ["network", "P_S AUC", "R_S MAE [m]"] + [
-        f"R_S {lo:g}-{hi:g} m: MAE (mean error), {int(b.sum())}"
-        for (lo, hi), b in zip(BINS_M, bins, strict=True)
-    ]
+    head = (
+        ["network", "P_S AUC", "R_S MAE [m]"]
+        + [
+            f"R_S {lo:g}-{hi:g} m: MAE (mean error), {int(b.sum())}"
+            for (lo, hi), b in zip(BINS_M, bins, strict=True)
+        ]
+        + [f"read >= {GROSS_M:g} m too long / too short"]
+    )
     rows = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
     for name, path in networks.items():
         est = SubgoalEstimator.load(path)
@@ -74,6 +81,7 @@ def main() -> None:
         error = success - truth
         cells = [f"`{name}`", f"{roc_auc(feasible, prob):.4f}", f"{np.abs(error).mean():.2f}"]
         cells += [f"{np.abs(error[b]).mean():.1f} ({error[b].mean():+.1f})" for b in bins]
+        cells.append(f"{(error >= GROSS_M).mean():.1%} / {(error <= -GROSS_M).mean():.1%}")
         rows.append("| " + " | ".join(cells) + " |")
     text = "\n".join(
         [
