@@ -250,7 +250,7 @@ def subgoal_loss(
     negatives by ``negative_weight``), plus the squared error of ``R_S`` on positives
     over ``100^2`` and of ``R_E`` on negatives over ``200^2`` (the latter weighted by the
     negative weight, ref). ``success_weight`` multiplies the ``R_S`` term (1: the
-    reference; not in the paper otherwise).
+    reference loss; other values are not in the paper).
     """
     logit, success, exploration = output[:, 0], output[:, 1], output[:, 2]
     positive = prob_feasible
