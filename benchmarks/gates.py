@@ -21,6 +21,15 @@ headline tables: a failed episode is charged the cost elapsed when it ended
   known-map planner's;
 - one robot: MR-LSP's cost equals LSA-LSP's on every seed.
 
+Beside each gate, the same rule is applied to the paper's own table of mean costs
+(:data:`benchmarks.stats.PAPER_COST_CELLS`, in cells) where that table has the numbers:
+the paper reports no per-episode costs, success rates or paired tests, and gives the
+100k-sample result in its text only. By its own table the paper misses three of these
+gates, all in the office: its MR-LSP leads the better baseline by 10.3% with 2 robots
+(LSA-LSP; its 13.29% is the lead over optimistic) and by 4.6% with 3 (optimistic), and
+with 3 robots its LSA-LSP costs more than optimistic. The lead gate judges the paper on
+the lead alone, having no paired test to check.
+
 The per-step time gate compares two runs of one benchmark, not one leaderboard:
 ``python -m benchmarks.bench_planner_step`` (``benchmarks/results/planner_step.md``).
 A gate whose planners are absent from the records reads "not played".
@@ -38,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.records import CONFIG_FILE, RESULTS_FILE, load_results
-from benchmarks.stats import KNOWN_MAP, _elapsed_costs, cell_stats, paired_diffs
+from benchmarks.stats import KNOWN_MAP, _elapsed_costs, cell_stats, paired_diffs, paper_cost
 from mrlsp_env.io import atomic_write_text
 
 #: The learned planners the success and tail gates cover.
@@ -62,12 +71,46 @@ class Gate:
         where: World and team size(s) it was checked at.
         measured: The numbers it rests on, as text.
         holds: Whether it holds (``None``: not played).
+        paper: The same rule applied to the paper's table of mean costs, or ``""``
+            where that table has no numbers for it.
     """
 
     name: str
     where: str
     measured: str
     holds: bool | None
+    paper: str = ""
+
+
+def _verdict(text: str, ok: bool) -> str:
+    return f"{text}: {'holds' if ok else 'misses'}"
+
+
+def paper_lead(robots: int) -> str:
+    """The office lead gate on the paper's table: MR-LSP's lead over its better baseline."""
+    mean = {p: paper_cost("office", p, robots) for p in ("mrlsp", "optimistic", "lsa_lsp")}
+    if any(math.isnan(v) for v in mean.values()):
+        return ""
+    best = min(("optimistic", "lsa_lsp"), key=lambda p: mean[p])
+    lead = 1.0 - mean["mrlsp"] / mean[best]
+    text = f"lead {lead:.1%} over {best} ({mean['mrlsp']:.2f} vs {mean[best]:.2f} cells)"
+    return _verdict(text, lead >= OFFICE_LEAD)
+
+
+def paper_equal(world: str) -> str:
+    """The one-robot equality gate on the paper's table, which has means only."""
+    mr, lsa = paper_cost(world, "mrlsp", 1), paper_cost(world, "lsa_lsp", 1)
+    if math.isnan(mr) or math.isnan(lsa):
+        return ""
+    return _verdict(f"means {mr:.2f} and {lsa:.2f} cells (no per-seed costs)", mr == lsa)
+
+
+def paper_no_worse(world: str, robots: int, a: str, b: str) -> str:
+    """``a``'s mean no higher than ``b``'s, on the paper's table (``""``: no numbers)."""
+    mean_a, mean_b = paper_cost(world, a, robots), paper_cost(world, b, robots)
+    if math.isnan(mean_a) or math.isnan(mean_b):
+        return ""
+    return _verdict(f"{mean_a:.2f} vs {mean_b:.2f} cells", mean_a <= mean_b)
 
 
 def _mean(costs: Mapping[int, float]) -> float:
@@ -127,6 +170,7 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
                 f"office, {robots} robots",
                 text + "; ".join(parts),
                 ok,
+                paper_lead(robots),
             )
         )
 
@@ -141,7 +185,12 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
                 mean_a = _mean(costs[(world, a, robots)])
                 mean_b = _mean(costs[(world, b, robots)])
                 text = f"{mean_a:.1f} vs {mean_b:.1f} m"
-                gates.append(Gate(name, f"{world}, {robots}", text, mean_a <= mean_b))
+                paper = (
+                    paper_no_worse(world, robots, a, b)
+                    if a == "lsa_lsp"
+                    else "no table figure; its text reports a gain"
+                )
+                gates.append(Gate(name, f"{world}, {robots}", text, mean_a <= mean_b, paper))
 
     for world in worlds:
         for planner in LEARNED:
@@ -169,12 +218,14 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
         if cell is None or not played("maze", KNOWN_MAP, robots):
             continue
         ratio = cell.ratio_all_to_known
+        theirs = paper_cost("maze", "mrlsp", robots) / paper_cost("maze", KNOWN_MAP, robots)
         gates.append(
             Gate(
                 f"maze MR-LSP <= {MAZE_RATIO:g}x the known map",
                 f"maze, {robots}",
                 f"{ratio:.4f}",
                 ratio <= MAZE_RATIO,
+                _verdict(f"{theirs:.4f}", theirs <= MAZE_RATIO),
             )
         )
 
@@ -191,6 +242,7 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
                 f"{len(shared) - len(differ)}/{len(shared)} seeds equal"
                 + (f" (differ: {', '.join(map(str, differ[:10]))})" if differ else ""),
                 not differ and len(shared) == len(mr) == len(lsa),
+                paper_equal(world),
             )
         )
     return gates
@@ -204,13 +256,26 @@ def markdown(gates: Sequence[Gate], source: str) -> str:
         "",
         "Made by `python -m benchmarks.gates`; every episode counted.",
         "",
-        "| gate | where | measured | result |",
-        "|---|---|---|---|",
+        "| gate | where | measured | result | the paper's table, same rule |",
+        "|---|---|---|---|---|",
     ]
-    lines += [f"| {g.name} | {g.where} | {g.measured} | {mark[g.holds]} |" for g in gates]
+    lines += [
+        f"| {g.name} | {g.where} | {g.measured} | {mark[g.holds]} | {g.paper or 'not reported'} |"
+        for g in gates
+    ]
     held = sum(g.holds is True for g in gates)
     checked = sum(g.holds is not None for g in gates)
-    lines += ["", f"{held} of {checked} checked gates hold."]
+    judged = [g.paper for g in gates if g.paper.endswith((": holds", ": misses"))]
+    missed = sum(p.endswith(": misses") for p in judged)
+    lines += [
+        "",
+        f"{held} of {checked} checked gates hold.",
+        "",
+        "The last column applies each gate's rule to the paper's mean costs (its tables, in"
+        " grid cells; DESIGN.md section 8) where they have the numbers; the paper reports no"
+        " per-episode costs, success rates or paired tests. By the same rules the paper's"
+        f" table misses {missed} of the {len(judged)} gates it can be judged on here.",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -102,3 +102,27 @@ def test_command_writes_the_table_and_refuses_a_folder_without_results(tmp_path,
     with pytest.raises(SystemExit):
         gates.main([str(tmp_path / "missing")])
     assert "results.jsonl not found" in capsys.readouterr().err
+
+
+def test_the_paper_column_applies_each_rule_to_the_papers_table():
+    # The paper's office means [cells] (its table): 2 robots MR-LSP 145.28, optimistic
+    # 167.56, LSA-LSP 161.96, so the lead over the better baseline (LSA-LSP) is
+    # 1 - 145.28 / 161.96 = 10.30%; 3 robots: 149.10 against optimistic's 156.25, 4.58%.
+    assert gates.paper_lead(2) == "lead 10.3% over lsa_lsp (145.28 vs 161.96 cells): misses"
+    assert gates.paper_lead(3) == "lead 4.6% over optimistic (149.10 vs 156.25 cells): misses"
+    assert gates.paper_lead(4) == ""  # no such column in the paper
+    # With 3 robots the paper's LSA-LSP (158.23) costs more than optimistic (156.25).
+    assert gates.paper_no_worse("office", 3, "lsa_lsp", "optimistic").endswith(": misses")
+    assert gates.paper_no_worse("maze", 2, "lsa_lsp", "optimistic") == (
+        "133.12 vs 144.88 cells: holds"
+    )
+    assert gates.paper_equal("office").endswith(": holds")  # 159.84 both
+    rows = _office([11.0, 21.0, 31.0, 39.0], [14.0, 26.0, 37.0, 47.0], [13.0, 24.5, 35.5, 46.0])
+    found = gates.evaluate(rows, None)
+    assert _find(found, "MR-LSP >=", "office, 2").paper == gates.paper_lead(2)
+    assert _find(found, "lsa_lsp reaches", "office").paper == ""
+    text = gates.markdown(found, "here")
+    assert "| holds | lead 10.3% over lsa_lsp (145.28 vs 161.96 cells): misses |" in text
+    assert "| not reported |" in text
+    # The table judges the lead (2 robots) and LSA-LSP against optimistic (2 robots): one miss.
+    assert "the paper's table misses 1 of the 2 gates it can be judged on here." in text
