@@ -505,6 +505,37 @@ def test_ensemble_estimate_is_the_mean_of_its_members():
         EnsembleEstimator([shipped, with_map])
 
 
+def test_pair_max_pool_equals_max_pool_and_the_float64_copy_is_exact():
+    import copy
+
+    from agents.learning.estimator import PairMaxPool
+
+    g = torch.Generator().manual_seed(3)
+    pool = PairMaxPool()
+    # Odd sizes drop their last row and column, as nn.MaxPool2d(2) does; ties and
+    # negative values included.
+    for shape in [(2, 3, 4, 8), (1, 2, 5, 7), (3, 1, 2, 2), (1, 1, 3, 3)]:
+        x = torch.randint(-3, 3, shape, generator=g).to(torch.float64)
+        assert torch.equal(pool(x), torch.nn.MaxPool2d(2)(x)), shape
+    # The estimator's float64 copy gives the plain float64 network's outputs bit for bit,
+    # for the shipped nets of both worlds and a stem-2 net (whose poolings differ).
+    from pathlib import Path
+
+    stem = Path(__file__).resolve().parents[1] / "benchmarks/results/sweeps/stem_office"
+    sources = ["office", "maze", *sorted(stem.glob("office_stem2*.pt"))[:1]]
+    for source in sources:
+        estimator = SubgoalEstimator.load(source)
+        assert any(isinstance(m, PairMaxPool) for m in estimator._run.modules())
+        assert not any(isinstance(m, torch.nn.MaxPool2d) for m in estimator._run.modules())
+        plain = copy.deepcopy(estimator.net).double().eval()
+        height, width = estimator.net.config.image_shape
+        for k in (1, 4, 9):
+            x = torch.rand(k, 3, height, width, dtype=torch.float64, generator=g)
+            p = torch.randn(k, 4, dtype=torch.float64, generator=g) * 40
+            with torch.inference_mode():
+                assert torch.equal(estimator._run(x, p), plain(x, p)), (source, k)
+
+
 def test_float32_estimates_are_close_to_float64_and_bad_precision_is_refused():
     # The fast precision runs the trained net itself; it agrees with the float64 copy to
     # float32 accuracy (a logit within 1e-3 makes P_S agree to 2.5e-4).

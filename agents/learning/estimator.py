@@ -10,6 +10,9 @@ moved by up to 2e-3 cells between a batch and single images, and by 7e-4 cells b
 AVX2 and SSE4.1 kernels, enough to flip a near-tie; in float64 both stay below 1e-11.
 ``precision="float32"`` runs the network as trained instead: faster, but its decisions may
 differ from machine to machine (the golden record and the leaderboard use float64).
+The float64 copy takes its 2 x 2 max pooling as two element-wise maxima of strided
+halves (:class:`PairMaxPool`), which gives exactly ``nn.MaxPool2d(2)``'s result: torch's
+float64 max pooling took a fifth of the network's time.
 :class:`EnsembleEstimator` averages several networks' estimates (the planners' ``weights``
 may name several checkpoints); it costs one network's time per member.
 :func:`images_to_tensor` is the one conversion from stored images to network input, used
@@ -38,6 +41,7 @@ __all__ = [
     "LOGIT_DECIMALS",
     "EnsembleEstimator",
     "PRECISIONS",
+    "PairMaxPool",
     "WEIGHTS_DIR",
     "SubgoalEstimator",
     "images_to_tensor",
@@ -54,6 +58,38 @@ COST_DECIMALS = 6
 
 #: Inference precisions of :class:`SubgoalEstimator`.
 PRECISIONS = ("float64", "float32")
+
+
+class PairMaxPool(torch.nn.Module):
+    """``nn.MaxPool2d(2)`` (stride 2, no padding, odd edges dropped), as two maxima.
+
+    The maximum of each 2 x 2 window, taken first over row pairs and then over column
+    pairs: the same values as ``nn.MaxPool2d(2)`` (a maximum is exact in any order), about
+    5x faster in float64 on the CPU for the small feature maps of :class:`SubgoalNet`.
+    """
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Pool ``[batch, channels, height, width]`` to half the height and width."""
+        height, width = x.shape[-2] // 2 * 2, x.shape[-1] // 2 * 2
+        rows = torch.maximum(x[..., 0:height:2, :width], x[..., 1:height:2, :width])
+        return torch.maximum(rows[..., 0::2], rows[..., 1::2])
+
+
+def _inference_copy(net: SubgoalNet) -> SubgoalNet:
+    """A float64 copy of ``net`` in eval mode, its 2 x 2 max poolings as :class:`PairMaxPool`."""
+    run = copy.deepcopy(net).double().eval()
+    for module in run.modules():
+        for name, child in module.named_children():
+            if (
+                isinstance(child, torch.nn.MaxPool2d)
+                and child.kernel_size in (2, (2, 2))
+                and child.stride in (2, (2, 2))
+                and child.padding in (0, (0, 0))
+                and child.dilation in (1, (1, 1))
+                and not child.ceil_mode
+            ):
+                setattr(module, name, PairMaxPool())
+    return run
 
 
 def shipped_weights(world: str) -> Path:
@@ -141,7 +177,7 @@ class SubgoalEstimator:
         self.net = net.eval()
         self.precision = precision
         self._dtype = torch.float64 if precision == "float64" else torch.float32
-        self._run = copy.deepcopy(self.net).double().eval() if precision == "float64" else self.net
+        self._run = _inference_copy(self.net) if precision == "float64" else self.net
         self.world = world
         self.threads = threads
 
