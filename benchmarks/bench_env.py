@@ -23,25 +23,21 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import os
-import platform
 import statistics
 import sys
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import gymnasium
 import numpy as np
-import pettingzoo
 
 from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
-from mrlsp_env import __version__, make
+from mrlsp_env import make
 from mrlsp_env.envs.model import Simulator
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.worlds import WORLD_KINDS
@@ -280,15 +276,7 @@ def run(seconds: float, rounds: int) -> dict[str, Any]:
 
 
 def _machine() -> str:
-    try:
-        minigrid = f", minigrid {version('minigrid')}"
-    except PackageNotFoundError:
-        minigrid = ""
-    return (
-        f"{platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()},"
-        f" numpy {np.__version__}, pettingzoo {pettingzoo.__version__},"
-        f" gymnasium {gymnasium.__version__}{minigrid}, mrlsp-env {__version__}"
-    )
+    return provenance.machine("numpy", "pettingzoo", "gymnasium", "minigrid")
 
 
 def _markdown(result: dict[str, Any]) -> str:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import os
-import platform
 import statistics
 import sys
 import time
@@ -27,12 +25,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
 from scipy.sparse.csgraph import dijkstra
 
 from benchmarks import RESULTS_DIR, provenance
 from benchmarks.baselines import distance_field_scipy, grid_graph
-from mrlsp_env import __version__, grid
+from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.maps import WORLD_KINDS, generate
 from mrlsp_env.maps.world import FREE
@@ -298,9 +295,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "commit": _git_commit(),
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs,"
-        f" Python {platform.python_version()}, numpy {np.__version__},"
-        f" scipy {scipy.__version__}, mrlsp-env {__version__}",
+        "machine": provenance.machine("numpy", "scipy"),
         "distance_field": bench_distance_field(args.repeats),
         "stopped_search": bench_stopped_search(args.repeats),
         "generation": bench_generation(list(SEEDS)),

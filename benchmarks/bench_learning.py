@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import itertools
-import os
-import platform
 import statistics
 import sys
 import time
@@ -28,7 +26,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from agents import lsp
 from agents.learning.estimator import SubgoalEstimator, shipped_weights
@@ -36,7 +33,6 @@ from agents.learning.features import subgoal_inputs
 from agents.learning.model import SubgoalNet
 from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
-from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 
 RESULTS = RESULTS_DIR
@@ -165,8 +161,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "commit": _git_commit(),
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}, torch {torch.__version__}, mrlsp-env {__version__}",
+        "machine": provenance.machine("torch"),
         "search": bench_search([2, 4, 6, 7, 8, 10, 12], exhaustive_max=7, repeats=args.repeats),
         "network": bench_network([1, 2, 4, 8, 12], repeats=args.repeats * 4),
     }

@@ -20,7 +20,6 @@ import argparse
 import datetime
 import json
 import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -35,7 +34,6 @@ from agents.lsp import SubgoalProps
 from agents.mrlsp_search import plan
 from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
-from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 
 RESULTS = RESULTS_DIR
@@ -204,8 +202,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "commit": _git_commit(),
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}, mrlsp-env {__version__}",
+        "machine": provenance.machine(),
         "pinning": pinning,
         "cases": cases,
         "memory": {**bench_memory(), "target_mb": MEMORY_TARGET_MB},

@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
-import platform
 import statistics
 import sys
 import time
@@ -38,7 +37,6 @@ from typing import Any
 
 from benchmarks import RESULTS_DIR, provenance
 from benchmarks.bench_grid import _git_commit
-from mrlsp_env import __version__
 from mrlsp_env.io import atomic_write_json, atomic_write_text
 from mrlsp_env.seeds import parse_seeds
 
@@ -197,8 +195,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "commit": _git_commit(),
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.platform()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}, mrlsp-env {__version__}",
+        "machine": provenance.machine("numpy", "torch"),
         "pinning": pinning,
         "limit": 1.2,
         "cases": cases,

@@ -38,8 +38,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -93,15 +91,10 @@ def _git_commit() -> str:
 
 
 def machine() -> str:
-    """Platform, CPU count and key package versions."""
-    import scipy
+    """Platform, processor, CPU count and key package versions."""
+    from benchmarks.provenance import machine as describe
 
-    from mrlsp_env import __version__
-
-    return (
-        f"{platform.platform()}, {os.cpu_count()} CPUs, Python {platform.python_version()},"
-        f" numpy {np.__version__}, scipy {scipy.__version__}, mrlsp-env {__version__}"
-    )
+    return describe("numpy", "scipy")
 
 
 # ---- writing ------------------------------------------------------------------------------

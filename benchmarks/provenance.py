@@ -11,13 +11,21 @@ enter the hash (else a resumed run, or a second benchmark after a first, would b
 refused for the files the first one wrote). Untracked files do not count either
 (``git status --untracked-files=no``). Folders elsewhere (tests, scratch runs) are never
 refused; they still get the provenance record of the code's own checkout.
+
+:func:`machine` describes the machine a result was measured on, for every writer alike:
+platform, processor (name and widest vector instructions, which choose numpy's and
+torch's kernels: two runs of one timing benchmark on machines with the same platform
+string once differed by 13% in a float64 / float32 ratio), CPU count, and versions.
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import os
+import platform
 import subprocess
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +40,54 @@ _CODE_ROOT = Path(__file__).resolve().parents[1]
 
 class DirtyTreeError(ValueError):
     """Refused: results would go into ``benchmarks/results/`` from a dirty git tree."""
+
+
+#: Vector instruction sets named by :func:`cpu_model`, widest first (``/proc/cpuinfo`` flags).
+VECTOR_FLAGS = ("avx512f", "avx2", "avx", "sse4_2", "neon", "asimd")
+
+
+def cpu_model(cpuinfo: str | None = None) -> str:
+    """The processor's name and widest vector instructions, e.g. ``"Xeon ... (avx512f)"``.
+
+    Args:
+        cpuinfo: The text of ``/proc/cpuinfo`` (read when ``None``); without one (not
+            Linux), ``platform.processor()`` names the processor.
+    """
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text(errors="replace")
+        except OSError:
+            cpuinfo = ""
+    name, flags = "", set()
+    for line in cpuinfo.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip().lower()
+        if key in ("model name", "hardware", "cpu model") and not name:
+            name = " ".join(value.split())
+        elif key in ("flags", "features") and not flags:
+            flags = set(value.split())
+    name = name or platform.processor() or "unknown processor"
+    widest = next((flag for flag in VECTOR_FLAGS if flag in flags), None)
+    return f"{name} ({widest})" if widest else name
+
+
+def machine(*packages: str) -> str:
+    """Platform, processor, CPU count, Python and the versions of ``packages``.
+
+    Args:
+        packages: Distribution names (``"numpy"``, ``"torch"``, ...); one that is not
+            installed is left out. ``mrlsp-env`` always comes last.
+    """
+    from mrlsp_env import __version__
+
+    parts = [platform.platform(), cpu_model(), f"{os.cpu_count()} CPUs"]
+    parts.append(f"Python {platform.python_version()}")
+    for name in packages:
+        try:
+            parts.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            continue
+    return ", ".join([*parts, f"mrlsp-env {__version__}"])
 
 
 def results_checkout(out_dir: str | Path) -> Path | None:

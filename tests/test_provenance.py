@@ -120,3 +120,24 @@ def test_every_results_writer_refuses_a_dirty_tree(repo, capsys, module, argv):
     err = capsys.readouterr().err
     assert REFUSED in err and "(code1.py)" in err and "--allow-dirty" in err
     assert not out.exists()
+
+
+def test_machine_names_the_processor_and_its_widest_vector_instructions(monkeypatch):
+    x86 = (
+        "processor\t: 0\nvendor_id\t: GenuineIntel\n"
+        "model name\t: Intel(R) Xeon(R)   Processor @ 2.00GHz\n"
+        "flags\t\t: fpu sse4_2 avx avx2 avx512f avx512bw\n\n"
+        "processor\t: 1\nmodel name\t: another name\nflags\t\t: fpu\n"
+    )
+    # The first processor's name (spaces collapsed) and its widest set, not the second's.
+    assert provenance.cpu_model(x86) == "Intel(R) Xeon(R) Processor @ 2.00GHz (avx512f)"
+    older = x86.replace(" avx512f avx512bw", "")
+    assert provenance.cpu_model(older) == "Intel(R) Xeon(R) Processor @ 2.00GHz (avx2)"
+    arm = "processor\t: 0\nFeatures\t: fp asimd evtstrm\nCPU part\t: 0xd0c\n"
+    monkeypatch.setattr(provenance.platform, "processor", lambda: "aarch64")
+    assert provenance.cpu_model(arm) == "aarch64 (asimd)"  # no model name: the platform's
+    monkeypatch.setattr(provenance, "cpu_model", lambda: "Some CPU (avx2)")
+    text = provenance.machine("numpy", "no-such-distribution-here")
+    platform_name, cpu, cpus, python, numpy, ours = text.split(", ")
+    assert cpu == "Some CPU (avx2)" and cpus.endswith(" CPUs") and python.startswith("Python ")
+    assert numpy.startswith("numpy ") and ours.startswith("mrlsp-env ")  # missing: left out
