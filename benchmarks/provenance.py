@@ -14,8 +14,9 @@ refused; they still get the provenance record of the code's own checkout.
 
 :func:`machine` describes the machine a result was measured on, for every writer alike:
 platform, processor (name and widest vector instructions, which choose numpy's and
-torch's kernels: two runs of one timing benchmark on machines with the same platform
-string once differed by 13% in a float64 / float32 ratio), CPU count, and versions.
+torch's kernels: two runs of one timing benchmark, on machines whose platform strings
+differed only in a kernel build tag, once differed by 13% in a float64 / float32 ratio),
+CPU count, and versions.
 """
 
 from __future__ import annotations
