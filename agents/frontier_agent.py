@@ -134,6 +134,8 @@ class FrontierPlanner:
         #: ``inflated_frontiers`` until none of those is left to explore, then 0.
         self.frontier_radius = float(inflation_radius_cells) if inflated_frontiers else 0.0
         self._subgoals = subgoals
+        #: The frontiers' distances to the goal, kept between the episode's steps.
+        self._goal_field = subgoals.GoalField()
         self.blocked: set[int] = set()
         #: Unknown cells that a robot stalled next to without revealing them.
         self.dead: set[tuple[int, int]] = set()
@@ -241,10 +243,15 @@ class FrontierPlanner:
         to_goal = np.zeros(len(frontiers))
         if frontiers:
             dist = self._subgoals.subgoal_distances(
-                view.known, view.cells, frontiers, view.goal_cell, robots_to_goal=False
+                view.known,
+                view.cells,
+                frontiers,
+                view.goal_cell,
+                robots_to_goal=False,
+                frontiers_to_goal=False,
             )
             to_frontier = np.asarray(dist.robot_to_frontier, dtype=np.float64)
-            to_goal = np.asarray(dist.frontier_to_goal, dtype=np.float64)
+            to_goal = self._goal_field.frontier_to_goal(view.known, frontiers, view.goal_cell)
         reachable = np.isfinite(to_goal) & np.isfinite(to_frontier).any(axis=0)
         return frontiers, to_frontier, to_goal, reachable
 

@@ -43,6 +43,7 @@ from mrlsp_env.checks import ArgumentTypeError, cell_array, int8_grid
 __all__ = [
     "Frontier",
     "FrontierTracker",
+    "GoalField",
     "SubgoalDistances",
     "extract_frontiers",
     "frontier_mask",
@@ -370,3 +371,67 @@ def subgoal_distances(
         frontier_to_frontier=frontier_to_frontier,
         robot_to_goal=robot_to_goal,
     )
+
+
+class GoalField:
+    """The frontiers' distances to the goal through unknown space, kept between steps.
+
+    :func:`subgoal_distances` searches its ``frontier_to_goal`` field (from the goal
+    through unknown cells, stopped once the frontier points are settled) afresh on every
+    call, though between two steps of an episode only the cells just seen leave unknown
+    space; that search was about a third of a learned planner's step in the office. A
+    ``GoalField`` keeps the search: the cells it has settled, each with its parent on
+    its shortest path, and the cells it has reached. On the next call it forgets the
+    cells whose path ran through a cell that became known, reaches them again from
+    their settled neighbours, and searches on only until this call's frontier points are
+    settled. The distances are bit for bit :func:`subgoal_distances`'
+    ``frontier_to_goal`` (the Rust core's tests check it on random grids shrinking step
+    by step, and this package's on office explorations). A new goal or grid shape, or a
+    cell that turned unknown again, starts the search over; one planner episode should
+    hold one ``GoalField``.
+
+    Example:
+        >>> import numpy as np
+        >>> known = np.full((3, 7), -1, dtype=np.int8)
+        >>> known[1] = [1, 0, 0, 0, 0, 0, 1]
+        >>> field = GoalField()
+        >>> field.frontier_to_goal(known, extract_frontiers(known), (1, 5)).tolist()
+        [2.414213562373095, 2.414213562373095]
+        >>> field.last_update
+        'full'
+    """
+
+    def __init__(self) -> None:
+        """An empty field; the first call starts the search."""
+        self._field = _core.GoalField()
+
+    def frontier_to_goal(
+        self, known: np.ndarray, frontiers: Sequence[Frontier], goal_cell: Sequence[int]
+    ) -> np.ndarray:
+        """``float64[m]``: goal -> each frontier's point through unknown cells only.
+
+        Arguments, errors and values as :func:`subgoal_distances` (its
+        ``frontier_to_goal``); after an error the kept search is unchanged.
+        """
+        grid = int8_grid("known", known)
+        goal = _one_cell("goal_cell", goal_cell)
+        frontiers = list(frontiers)
+        for k, frontier in enumerate(frontiers):
+            if not isinstance(frontier, Frontier):
+                raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
+        points = cell_array("frontiers (points)", [f.point for f in frontiers])
+        return self._field.distances(grid, goal, points)
+
+    @property
+    def last_update(self) -> str | None:
+        """How the last call changed the kept search.
+
+        ``"full"`` (started over), ``"partial"``, ``"unchanged"``, or ``None`` before the
+        first call.
+        """
+        return self._field.last_update
+
+    @property
+    def last_forgotten(self) -> int:
+        """Reached cells the last call forgot, their paths gone (0 unless ``"partial"``)."""
+        return int(self._field.last_forgotten)

@@ -3,6 +3,7 @@
 use std::cell::RefCell;
 
 use mrlsp_core::frontier::{self, SubgoalQuery, SubgoalWorkspace};
+use mrlsp_core::grid::{ShrinkingField, Update};
 use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
 
@@ -131,4 +132,69 @@ pub(crate) fn subgoal_distances<'py>(
         between,
         to_goal,
     ))
+}
+
+/// GoalField(): the goal -> frontier point distances through unknown cells (as
+/// `subgoal_distances`' frontier_to_goal), from a stopped search kept between calls.
+#[pyclass(name = "GoalField", module = "mrlsp_env._core")]
+pub(crate) struct PyGoalField {
+    inner: ShrinkingField,
+    last: Option<Update>,
+}
+
+#[pymethods]
+impl PyGoalField {
+    #[new]
+    fn new() -> Self {
+        PyGoalField {
+            inner: ShrinkingField::new(),
+            last: None,
+        }
+    }
+
+    /// distances(known, goal_cell, frontier_points) -> float64[m].
+    fn distances<'py>(
+        &mut self,
+        py: Python<'py>,
+        known: &PyAny,
+        goal_cell: (i64, i64),
+        frontier_points: &PyAny,
+    ) -> PyResult<&'py PyAny> {
+        let grid = read_array::<i8>(py, "known", known, "int8", 2)?;
+        let points = read_cells(py, "frontier_points", frontier_points)?;
+        let (Ok(goal_row), Ok(goal_col)) =
+            (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1))
+        else {
+            return Err(PyIndexError::new_err(format!(
+                "goal_cell: cell {goal_cell:?} is outside the grid"
+            )));
+        };
+        let shape = grid_shape(&grid.shape);
+        let field = &mut self.inner;
+        let (distances, update) = run(py, || {
+            frontier::goal_distances(&grid.data, shape, (goal_row, goal_col), &points, field)
+        })?;
+        self.last = Some(update);
+        new_array(py, &distances, &[points.len()], "float64")
+    }
+
+    /// How the last call brought the field up to date: "full", "partial", "unchanged",
+    /// or None before the first.
+    #[getter]
+    fn last_update(&self) -> Option<&'static str> {
+        self.last.map(|update| match update {
+            Update::Full => "full",
+            Update::Partial { .. } => "partial",
+            Update::Unchanged => "unchanged",
+        })
+    }
+
+    /// Reached cells the last call forgot, their paths gone (0 unless "partial").
+    #[getter]
+    fn last_forgotten(&self) -> usize {
+        match self.last {
+            Some(Update::Partial { forgotten }) => forgotten,
+            _ => 0,
+        }
+    }
 }

@@ -46,6 +46,7 @@ fn _core(_py: Python<'_>, m: &PyModule) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frontiers::frontier_mask, m)?)?;
     m.add_function(wrap_pyfunction!(frontiers::extract_frontiers, m)?)?;
     m.add_function(wrap_pyfunction!(frontiers::subgoal_distances, m)?)?;
+    m.add_class::<frontiers::PyGoalField>()?;
     m.add_function(wrap_pyfunction!(lsp::lsp_ordering_cost, m)?)?;
     m.add_function(wrap_pyfunction!(lsp::lsp_costs, m)?)?;
     m.add_function(wrap_pyfunction!(mrlsp::mrlsp_plan, m)?)?;

@@ -2,12 +2,14 @@
 
 mod distance;
 mod masks;
+mod shrinking;
 
 #[cfg(test)]
 mod tests;
 
 pub use distance::{distance_field, shortest_path, DistanceWorkspace};
 pub use masks::{connected_components, inflate};
+pub use shrinking::{ShrinkingField, Update};
 
 use crate::error::CoreError;
 

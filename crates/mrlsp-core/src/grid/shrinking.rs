@@ -1,0 +1,563 @@
+//! A distance field kept between calls while its traversable cells only go away.
+//!
+//! The planners' goal field (from the goal through unknown space to the frontier
+//! points) is searched again every step, although between two steps only the cells the
+//! robots have just seen leave it. [`ShrinkingField`] keeps the search itself: the cells
+//! it has settled, each with its parent (the cell whose step set its distance), and the
+//! open list of cells reached but not settled. [`ShrinkingField::distances_at`] goes on
+//! with Dijkstra's algorithm only until the cells asked for are settled, as a stopped
+//! search does; [`ShrinkingField::update`] takes away the cells that left, forgets the
+//! cells whose parent chain ran through them and reaches them again from their settled
+//! neighbours.
+//!
+//! The distances are bit for bit those of a fresh search ([`super::distance_field`]).
+//! A fresh search's distance at a cell is the smallest, over all 8-connected paths
+//! from a source, of the path's steps added up in order in floating point (adding a
+//! step is monotone and cells settle in order of distance). Taking cells away removes
+//! paths, so no distance falls; a settled cell whose parent chain is intact keeps a
+//! path of its distance, so its distance is unchanged; every other cell reached is
+//! reached again from settled cells only, so the open list again holds, for each cell,
+//! the best step from a settled neighbour, and settling in order of distance from there
+//! gives the smallest sum over the paths that are left.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::{Shape, DIAGONAL_COST};
+use crate::error::CoreError;
+
+/// No parent: a source, or a cell not reached.
+const NONE: u32 = u32::MAX;
+
+/// How [`ShrinkingField::update`] changed the field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Update {
+    /// Started again (the first call, other sources or shape, or cells that became
+    /// traversable).
+    Full,
+    /// The cells that left took `forgotten` reached cells with them (their own
+    /// included); those are reached again from their settled neighbours.
+    Partial { forgotten: usize },
+    /// Nothing changed.
+    Unchanged,
+}
+
+/// An open-list entry: the smallest distance first, then the lowest cell index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry(f64, u32);
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A stopped Dijkstra search from fixed sources, kept between calls, over cells that
+/// only stop being traversable.
+///
+/// Paths are those of [`super::distance_field`]: 8-connected, side step 1, diagonal
+/// `sqrt(2)`, leaving the sources whether or not they are traversable.
+#[derive(Debug, Default)]
+pub struct ShrinkingField {
+    shape: Option<Shape>,
+    /// Framed flat indices of the sources, sorted.
+    sources: Vec<u32>,
+    /// Traversable cells (1, else 0), framed by one ring of blocked cells.
+    open: Vec<u8>,
+    /// Distance of each framed cell: final where settled, the best step from a settled
+    /// neighbour where reached, infinite elsewhere.
+    dist: Vec<f64>,
+    /// Framed index of each reached cell's parent, or [`NONE`].
+    parent: Vec<u32>,
+    settled: Vec<bool>,
+    /// The open list: a heap for the entries of a restart or a forgetting (whose order
+    /// is arbitrary), and one FIFO per step cost for the search's own steps, which
+    /// arrive in order of distance (as in [`super::DistanceWorkspace`]); the smallest
+    /// of the heap's top and the FIFOs' heads is the next to settle.
+    heap: BinaryHeap<Entry>,
+    fifos: [Vec<Entry>; 2],
+    heads: [usize; 2],
+    /// Scratch: cells being forgotten, and per cell the last query that asked for it.
+    invalid: Vec<bool>,
+    asked: Vec<u32>,
+    queries: u32,
+    stack: Vec<u32>,
+    touched: Vec<u32>,
+}
+
+impl ShrinkingField {
+    /// An empty field; the first [`update`](Self::update) starts the search.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Make this the field of `traversable` (one byte per cell, non-zero: open) from
+    /// `sources`, keeping what is still valid of the search so far.
+    ///
+    /// # Errors
+    /// `traversable` does not have one byte per cell of `shape`, no source is given, or
+    /// a source lies outside the grid. The field is then left as it was.
+    pub fn update(
+        &mut self,
+        traversable: &[u8],
+        shape: Shape,
+        sources: &[(usize, usize)],
+    ) -> Result<Update, CoreError> {
+        shape.check_len("traversable", traversable.len())?;
+        if sources.is_empty() {
+            return Err(CoreError::invalid(
+                "sources",
+                "needs at least one (row, col) cell",
+            ));
+        }
+        for &(row, col) in sources {
+            shape.check_cell("sources", row, col)?;
+        }
+        let width = shape.cols + 2;
+        if (shape.rows + 2) * width >= NONE as usize {
+            return Err(CoreError::invalid(
+                "traversable",
+                "has too many cells (at most about 4e9)",
+            ));
+        }
+        let framed = |row: usize, col: usize| ((row + 1) * width + col + 1) as u32;
+        let mut wanted: Vec<u32> = sources.iter().map(|&(r, c)| framed(r, c)).collect();
+        wanted.sort_unstable();
+        wanted.dedup();
+        let mut grew = false;
+        let mut removed = Vec::new();
+        let same_grid = self.shape == Some(shape) && self.sources == wanted;
+        if same_grid {
+            for row in 0..shape.rows {
+                let src = &traversable[row * shape.cols..(row + 1) * shape.cols];
+                let base = (row + 1) * width + 1;
+                let kept = &self.open[base..base + shape.cols];
+                if src == kept {
+                    continue; // the usual row: unchanged (compared as bytes, fast)
+                }
+                for (col, (&value, &before)) in src.iter().zip(kept).enumerate() {
+                    let (now, before) = (value != 0, before != 0);
+                    if now && !before {
+                        grew = true;
+                        break;
+                    } else if before && !now {
+                        removed.push((base + col) as u32);
+                    }
+                }
+                if grew {
+                    break;
+                }
+            }
+        }
+        if !same_grid || grew {
+            self.restart(traversable, shape, wanted);
+            return Ok(Update::Full);
+        }
+        if removed.is_empty() {
+            return Ok(Update::Unchanged);
+        }
+        for &cell in &removed {
+            self.open[cell as usize] = 0;
+        }
+        let forgotten = self.forget(width, &removed);
+        Ok(Update::Partial { forgotten })
+    }
+
+    /// The distances at `cells` [cells], infinite where no path reaches: the search goes
+    /// on until each of them is settled (or nothing is left to settle).
+    ///
+    /// # Errors
+    /// No field yet ([`update`](Self::update) first), or a cell lies outside it.
+    pub fn distances_at(&mut self, cells: &[(usize, usize)]) -> Result<Vec<f64>, CoreError> {
+        let shape = self.shape.ok_or_else(|| {
+            CoreError::invalid("field", "has not been computed yet (call update first)")
+        })?;
+        for &(row, col) in cells {
+            shape.check_cell("cells", row, col)?;
+        }
+        let width = shape.cols + 2;
+        let flat: Vec<usize> = cells
+            .iter()
+            .map(|&(row, col)| (row + 1) * width + col + 1)
+            .collect();
+        if self.queries == u32::MAX {
+            self.asked.iter_mut().for_each(|v| *v = 0);
+            self.queries = 0;
+        }
+        self.queries += 1;
+        let stamp = self.queries;
+        let mut waiting = 0usize;
+        for &cell in &flat {
+            // A cell that is neither open nor a source is never reached (as in a fresh
+            // search, its infinity is final from the start).
+            let reachable =
+                self.open[cell] != 0 || self.sources.binary_search(&(cell as u32)).is_ok();
+            if reachable && !self.settled[cell] && self.asked[cell] != stamp {
+                self.asked[cell] = stamp;
+                waiting += 1;
+            }
+        }
+        let offsets = Self::offsets(width);
+        while waiting > 0 {
+            let Some(Entry(d, cell)) = self.pop() else {
+                break;
+            };
+            let index = cell as usize;
+            if self.settled[index] || d != self.dist[index] {
+                continue; // stale
+            }
+            self.settled[index] = true;
+            if self.asked[index] == stamp {
+                waiting -= 1;
+            }
+            for &(offset, cost, fifo) in &offsets {
+                let next = (index as isize + offset) as usize;
+                if self.open[next] == 0 || self.settled[next] {
+                    continue;
+                }
+                let candidate = d + cost;
+                if candidate < self.dist[next] {
+                    self.dist[next] = candidate;
+                    self.parent[next] = cell;
+                    self.fifos[fifo].push(Entry(candidate, next as u32));
+                }
+            }
+        }
+        Ok(flat
+            .iter()
+            .map(|&cell| {
+                if self.settled[cell] {
+                    self.dist[cell]
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect())
+    }
+
+    /// The smallest entry of the open list, taken off it.
+    fn pop(&mut self) -> Option<Entry> {
+        let head = |k: usize| {
+            self.fifos[k]
+                .get(self.heads[k])
+                .map_or(f64::INFINITY, |e| e.0)
+        };
+        let (side, diagonal) = (head(0), head(1));
+        let top = self.heap.peek().map_or(f64::INFINITY, |e| e.0);
+        if top <= side && top <= diagonal {
+            return self.heap.pop();
+        }
+        let k = usize::from(diagonal < side);
+        let entry = self.fifos[k].get(self.heads[k]).copied();
+        self.heads[k] += 1;
+        entry
+    }
+
+    /// The side and diagonal neighbour offsets of a framed grid of `width` columns,
+    /// with the step cost and the FIFO that takes the step.
+    fn offsets(width: usize) -> [(isize, f64, usize); 8] {
+        let w = width as isize;
+        [
+            (-w, 1.0, 0),
+            (-1, 1.0, 0),
+            (1, 1.0, 0),
+            (w, 1.0, 0),
+            (-w - 1, DIAGONAL_COST, 1),
+            (-w + 1, DIAGONAL_COST, 1),
+            (w - 1, DIAGONAL_COST, 1),
+            (w + 1, DIAGONAL_COST, 1),
+        ]
+    }
+
+    /// Move what is left in the FIFOs into the heap: entries that arrive out of order
+    /// (a forgetting's) would break the FIFOs' order.
+    fn flush_fifos(&mut self) {
+        for k in 0..2 {
+            let start = self.heads[k];
+            self.heap.extend(self.fifos[k].drain(..).skip(start));
+            self.heads[k] = 0;
+        }
+    }
+
+    fn restart(&mut self, traversable: &[u8], shape: Shape, sources: Vec<u32>) {
+        let width = shape.cols + 2;
+        let framed_len = (shape.rows + 2) * width;
+        self.shape = Some(shape);
+        self.open.clear();
+        self.open.resize(framed_len, 0);
+        for row in 0..shape.rows {
+            let src = &traversable[row * shape.cols..(row + 1) * shape.cols];
+            let dst = &mut self.open[(row + 1) * width + 1..(row + 1) * width + 1 + shape.cols];
+            for (d, &s) in dst.iter_mut().zip(src) {
+                *d = u8::from(s != 0);
+            }
+        }
+        self.dist.clear();
+        self.dist.resize(framed_len, f64::INFINITY);
+        self.parent.clear();
+        self.parent.resize(framed_len, NONE);
+        self.settled.clear();
+        self.settled.resize(framed_len, false);
+        self.invalid.clear();
+        self.invalid.resize(framed_len, false);
+        self.asked.clear();
+        self.asked.resize(framed_len, 0);
+        self.queries = 0;
+        self.heap.clear();
+        for k in 0..2 {
+            self.fifos[k].clear();
+            self.heads[k] = 0;
+        }
+        for &source in &sources {
+            self.dist[source as usize] = 0.0;
+            self.heap.push(Entry(0.0, source));
+        }
+        self.sources = sources;
+    }
+
+    /// Forget the reached cells whose parent chain runs through a `removed` cell and
+    /// reach them again from their settled neighbours; returns how many were forgotten.
+    fn forget(&mut self, width: usize, removed: &[u32]) -> usize {
+        let offsets = Self::offsets(width);
+        self.flush_fifos();
+        self.stack.clear();
+        self.touched.clear();
+        for &cell in removed {
+            // A source keeps distance 0 (paths leave it whatever it holds).
+            if self.sources.binary_search(&cell).is_err() && !self.invalid[cell as usize] {
+                self.invalid[cell as usize] = true;
+                self.stack.push(cell);
+            }
+        }
+        while let Some(cell) = self.stack.pop() {
+            self.touched.push(cell);
+            for &(offset, _, _) in &offsets {
+                let next = (cell as isize + offset) as usize;
+                if self.parent[next] == cell && !self.invalid[next] {
+                    self.invalid[next] = true;
+                    self.stack.push(next as u32);
+                }
+            }
+        }
+        for &cell in &self.touched {
+            let cell = cell as usize;
+            self.dist[cell] = f64::INFINITY;
+            self.parent[cell] = NONE;
+            self.settled[cell] = false;
+        }
+        for &cell in &self.touched {
+            let cell = cell as usize;
+            if self.open[cell] == 0 {
+                continue;
+            }
+            let (mut best, mut from) = (f64::INFINITY, NONE);
+            for &(offset, cost, _) in &offsets {
+                let next = (cell as isize - offset) as usize;
+                if !self.settled[next] {
+                    continue;
+                }
+                let candidate = self.dist[next] + cost;
+                if candidate < best {
+                    best = candidate;
+                    from = next as u32;
+                }
+            }
+            if best.is_finite() {
+                self.dist[cell] = best;
+                self.parent[cell] = from;
+                self.heap.push(Entry(best, cell as u32));
+            }
+        }
+        for &cell in &self.touched {
+            self.invalid[cell as usize] = false;
+        }
+        self.touched.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::distance_field;
+
+    /// xorshift64: a deterministic stream for the random grids.
+    struct Stream(u64);
+
+    impl Stream {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+    }
+
+    fn all_cells(shape: Shape) -> Vec<(usize, usize)> {
+        (0..shape.rows)
+            .flat_map(|row| (0..shape.cols).map(move |col| (row, col)))
+            .collect()
+    }
+
+    fn field(field: &mut ShrinkingField, shape: Shape) -> Vec<f64> {
+        field.distances_at(&all_cells(shape)).unwrap()
+    }
+
+    fn assert_same_bits(a: &[f64], b: &[f64], context: &str) {
+        assert_eq!(a.len(), b.len());
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "{context}: cell {k}: {x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn a_hand_worked_corridor_is_searched_again_past_the_cell_that_left() {
+        // One row of five open cells, the source at the left end: 0 1 2 3 4. Closing the
+        // middle cell cuts off the right end, which becomes unreachable; the left stays.
+        let shape = Shape::new(1, 5);
+        let mut f = ShrinkingField::new();
+        assert_eq!(f.update(&[1; 5], shape, &[(0, 0)]).unwrap(), Update::Full);
+        assert_eq!(field(&mut f, shape), vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        let cut = [1, 1, 0, 1, 1];
+        assert_eq!(
+            f.update(&cut, shape, &[(0, 0)]).unwrap(),
+            Update::Partial { forgotten: 3 }
+        );
+        let inf = f64::INFINITY;
+        assert_eq!(field(&mut f, shape), vec![0.0, 1.0, inf, inf, inf]);
+        assert_eq!(f.update(&cut, shape, &[(0, 0)]).unwrap(), Update::Unchanged);
+        // In two rows the right end is reached around the closed cell instead: (0, 3)
+        // by a diagonal from (1, 2), which is 1 + sqrt(2) from the source.
+        let shape = Shape::new(2, 5);
+        let mut open = vec![1u8; 10];
+        f.update(&open, shape, &[(0, 0)]).unwrap();
+        open[2] = 0;
+        f.update(&open, shape, &[(0, 0)]).unwrap();
+        assert_eq!(
+            f.distances_at(&[(0, 3)]).unwrap(),
+            vec![1.0 + DIAGONAL_COST + DIAGONAL_COST]
+        );
+        assert_same_bits(
+            &field(&mut f, shape),
+            &distance_field(&open, shape, &[(0, 0)]).unwrap(),
+            "two rows",
+        );
+    }
+
+    #[test]
+    fn every_update_equals_a_fresh_search_bit_for_bit() {
+        let mut stream = Stream(0x9e37_79b9_7f4a_7c15);
+        for case in 0..60 {
+            let shape = Shape::new(5 + stream.below(40), 5 + stream.below(40));
+            let blocked = 10 + stream.below(50); // percent of cells closed at the start
+            let mut open: Vec<u8> = (0..shape.len())
+                .map(|_| u8::from(stream.below(100) >= blocked))
+                .collect();
+            let sources: Vec<(usize, usize)> = (0..1 + stream.below(2))
+                .map(|_| (stream.below(shape.rows), stream.below(shape.cols)))
+                .collect();
+            let mut f = ShrinkingField::new();
+            f.update(&open, shape, &sources).unwrap();
+            for step in 0..25 {
+                // Close a random blob of cells (a source among them, sometimes); now and
+                // then open some again, which needs a full search.
+                let (row, col) = (stream.below(shape.rows), stream.below(shape.cols));
+                let radius = stream.below(4);
+                for r in row.saturating_sub(radius)..(row + radius + 1).min(shape.rows) {
+                    for c in col.saturating_sub(radius)..(col + radius + 1).min(shape.cols) {
+                        if stream.below(3) > 0 {
+                            open[shape.index(r, c)] = 0;
+                        }
+                    }
+                }
+                let reopen = step % 9 == 8;
+                if reopen {
+                    let k = stream.below(shape.len());
+                    open[k] = 1;
+                }
+                let kind = f.update(&open, shape, &sources).unwrap();
+                let fresh = distance_field(&open, shape, &sources).unwrap();
+                // Mostly a few cells, so that the search stays stopped between calls;
+                // now and then every cell.
+                let cells: Vec<(usize, usize)> = if step % 6 == 5 {
+                    all_cells(shape)
+                } else {
+                    (0..1 + stream.below(4))
+                        .map(|_| (stream.below(shape.rows), stream.below(shape.cols)))
+                        .collect()
+                };
+                let want: Vec<f64> = cells
+                    .iter()
+                    .map(|&(r, c)| fresh[shape.index(r, c)])
+                    .collect();
+                assert_same_bits(
+                    &f.distances_at(&cells).unwrap(),
+                    &want,
+                    &format!("case {case} step {step}"),
+                );
+                if !reopen {
+                    assert!(
+                        !matches!(kind, Update::Full),
+                        "case {case} step {step}: {kind:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn new_sources_or_shape_search_everything_and_bad_input_changes_nothing() {
+        let shape = Shape::new(3, 4);
+        let open = vec![1u8; 12];
+        let mut f = ShrinkingField::new();
+        assert!(f.distances_at(&[(0, 0)]).is_err());
+        assert!(f.update(&open, shape, &[]).is_err());
+        assert!(f.update(&open, shape, &[(3, 0)]).is_err());
+        assert!(f.update(&open[..11], shape, &[(0, 0)]).is_err());
+        assert_eq!(f.update(&open, shape, &[(0, 0)]).unwrap(), Update::Full);
+        assert_eq!(f.update(&open, shape, &[(2, 3)]).unwrap(), Update::Full);
+        assert_eq!(f.distances_at(&[(2, 3)]).unwrap(), vec![0.0]);
+        let before = field(&mut f, shape);
+        assert!(f.update(&open, Shape::new(4, 3), &[(5, 0)]).is_err());
+        assert_eq!(
+            field(&mut f, shape),
+            before,
+            "a refused update leaves the field as it was"
+        );
+        assert!(f.distances_at(&[(3, 0)]).is_err());
+        assert_eq!(
+            f.update(&open, Shape::new(4, 3), &[(0, 0)]).unwrap(),
+            Update::Full
+        );
+        // Any non-zero byte is open: 7s for 1s is no change, a 0 for a 7 is one.
+        let shape = Shape::new(4, 3);
+        let sevens = vec![7u8; 12];
+        assert_eq!(
+            f.update(&sevens, shape, &[(0, 0)]).unwrap(),
+            Update::Unchanged
+        );
+        let mut fewer = sevens.clone();
+        fewer[11] = 0;
+        assert_eq!(
+            f.update(&fewer, shape, &[(0, 0)]).unwrap(),
+            Update::Partial { forgotten: 1 }
+        );
+        assert_eq!(f.update(&sevens, shape, &[(0, 0)]).unwrap(), Update::Full);
+        // Closing a source keeps it at 0; paths still leave it.
+        let mut closed = vec![1u8; 12];
+        closed[0] = 0;
+        f.update(&closed, Shape::new(4, 3), &[(0, 0)]).unwrap();
+        assert_eq!(f.distances_at(&[(0, 0), (0, 1)]).unwrap(), vec![0.0, 1.0]);
+    }
+}
