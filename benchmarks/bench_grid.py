@@ -1,4 +1,4 @@
-"""Time the Rust distance field against scipy, stopped and kept searches, world generation.
+"""Time the Rust distance field against scipy, stopped searches, and world generation.
 
 Run::
 
@@ -198,70 +198,6 @@ def bench_stopped_search(repeats: int) -> dict[str, object]:
     }
 
 
-def bench_kept_goal_field(repeats: int, steps: int = 160) -> dict[str, object]:
-    """The planners' goal field searched afresh each step vs kept between steps.
-
-    Every step's team map of 2-robot optimistic office episodes (training seeds): the
-    goal -> frontier point distances through unknown space as a stopped search per step
-    (:func:`mrlsp_env.grid.distances_at`, what :func:`~mrlsp_env.subgoals.subgoal_distances`
-    does) and from one :class:`~mrlsp_env.subgoals.GoalField` carried through the
-    episode. Each side plays the whole episode once per repeat, the two alternating;
-    both must give the same distances bit for bit.
-    """
-    from agents import make_agent
-    from agents.navigation import team_view
-    from agents.protocol import TaskInfo
-    from mrlsp_env import office_v0, subgoals
-
-    episodes = []
-    for seed in range(1000, 1004):
-        env = office_v0.parallel_env(num_robots=2)
-        observations, _ = env.reset(seed=seed)
-        task = TaskInfo.from_env(env)
-        planner = make_agent("optimistic")
-        planner.reset(task, seed=seed)
-        tracker = subgoals.FrontierTracker()
-        sequence = []
-        for _ in range(steps):
-            if not env.agents:
-                break
-            view = team_view(observations, task)
-            frontiers = tracker.update(view.known)
-            if frontiers:
-                sequence.append((view.known, frontiers, view.goal_cell))
-            observations, *_ = env.step(planner.act(observations))
-        episodes.append(sequence)
-
-    def fresh(sequence):
-        return [
-            grid.distances_at(known == -1, [goal], np.array([f.point for f in frontiers]))
-            for known, frontiers, goal in sequence
-        ]
-
-    def kept(sequence):
-        field = subgoals.GoalField()
-        return [field.frontier_to_goal(known, fs, goal) for known, fs, goal in sequence]
-
-    per_step: dict[str, list[float]] = {"searched each step": [], "kept (GoalField)": []}
-    for sequence in episodes:
-        a, b = fresh(sequence), kept(sequence)
-        assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True))
-        for _ in range(repeats):
-            for name, fn in (("searched each step", fresh), ("kept (GoalField)", kept)):
-                started = time.perf_counter()
-                fn(sequence)
-                per_step[name].append(1e3 * (time.perf_counter() - started) / len(sequence))
-    stats = {name: _stats([v / 1e3 for v in samples]) for name, samples in per_step.items()}
-    return {
-        "seeds": [1000, 1003],
-        "steps": sum(len(s) for s in episodes),
-        "timings_per_step": stats,
-        "speedup": (
-            stats["searched each step"]["median_ms"] / stats["kept (GoalField)"]["median_ms"]
-        ),
-    }
-
-
 def bench_generation(seeds: Sequence[int]) -> dict[str, object]:
     """Seconds per world for each generator at full size."""
     out: dict[str, object] = {}
@@ -330,23 +266,6 @@ def _markdown(result: dict) -> str:
             cell = f"{whole['median_ms']:.2f}" if whole else "—"
             ratio = f"{whole['median_ms'] / fast:.1f}x" if whole else "—"
             lines.append(f"| {name} | {cell} | {fast:.2f} | {ratio} |")
-    kept = result.get("kept_goal_field")
-    if kept:
-        lines += [
-            "",
-            "## The goal field searched each step vs kept between steps (office, 2 robots)",
-            "",
-            f"Every step of optimistic episodes on seeds {kept['seeds'][0]}-{kept['seeds'][1]}"
-            f" ({kept['steps']} steps with frontiers): goal -> frontier points through unknown"
-            " space, identical bit for bit (checked). Time per step, medians over episodes"
-            " and repeats.",
-            "",
-            "| search | median [ms/step] | min [ms/step] |",
-            "|---|---:|---:|",
-        ]
-        for name, s in kept["timings_per_step"].items():
-            lines.append(f"| {name} | {s['median_ms']:.2f} | {s['min_ms']:.2f} |")
-        lines += ["", f"Speed-up of the kept field: {kept['speedup']:.1f}x."]
     lines += [
         "",
         "## World generation at full size (seconds per world)",
@@ -379,7 +298,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         "machine": provenance.machine("numpy", "scipy"),
         "distance_field": bench_distance_field(args.repeats),
         "stopped_search": bench_stopped_search(args.repeats),
-        "kept_goal_field": bench_kept_goal_field(max(1, args.repeats // 4)),
         "generation": bench_generation(list(SEEDS)),
     }
     atomic_write_json(args.out / "grid.json", result)

@@ -191,6 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _memory_child()
         return 0
     source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
+    commit = _git_commit()  # the code measured, before any later edit
     pinning = _pin_one_core()
     cases = []
     for robots, samples, target in (*CASES, LARGE):
@@ -199,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = {
         "command": "python -m benchmarks.bench_mrlsp"
         + "".join(f" {a}" for a in (argv or sys.argv[1:])),
-        "commit": _git_commit(),
+        "commit": commit,
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": provenance.machine(),

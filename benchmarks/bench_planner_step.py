@@ -176,6 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if any(2000 <= s < 2100 for s in seeds):
         parser.error("--seeds: 2000-2099 are the test maps; measure on 1000-1999")
     source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
+    commit = _git_commit()  # the code measured, before any later edit
     pinning = _pin_one_core()
     import torch
 
@@ -192,7 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = {
         "command": "python -m benchmarks.bench_planner_step"
         + ("" if argv is None and len(sys.argv) <= 1 else " " + " ".join(argv or sys.argv[1:])),
-        "commit": _git_commit(),
+        "commit": commit,
         "provenance": source,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": provenance.machine("numpy", "torch"),

@@ -284,6 +284,15 @@ class FrontierTracker:
         return tracked
 
 
+def _frontier_points(frontiers: Iterable[Frontier]) -> tuple[list[Frontier], np.ndarray]:
+    """The frontiers as a list and ``int64[m, 2]`` of their points; refuses non-frontiers."""
+    frontiers = list(frontiers)
+    for k, frontier in enumerate(frontiers):
+        if not isinstance(frontier, Frontier):
+            raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
+    return frontiers, cell_array("frontiers (points)", [f.point for f in frontiers])
+
+
 def subgoal_distances(
     known: np.ndarray,
     robot_cells: Iterable[Sequence[int]] | np.ndarray,
@@ -342,11 +351,7 @@ def subgoal_distances(
     grid = int8_grid("known", known)
     robots = cell_array("robot_cells", robot_cells)
     goal = _one_cell("goal_cell", goal_cell)
-    frontiers = list(frontiers)
-    for k, frontier in enumerate(frontiers):
-        if not isinstance(frontier, Frontier):
-            raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
-    points = cell_array("frontiers (points)", [f.point for f in frontiers])
+    frontiers, points = _frontier_points(frontiers)
     cells = cell_array(
         "frontiers (cells)",
         np.concatenate([cell_array("frontiers (cells)", f.cells) for f in frontiers])
@@ -415,11 +420,7 @@ class GoalField:
         """
         grid = int8_grid("known", known)
         goal = _one_cell("goal_cell", goal_cell)
-        frontiers = list(frontiers)
-        for k, frontier in enumerate(frontiers):
-            if not isinstance(frontier, Frontier):
-                raise TypeError(f"frontiers[{k}] must be a Frontier, got {type(frontier).__name__}")
-        points = cell_array("frontiers (points)", [f.point for f in frontiers])
+        _, points = _frontier_points(frontiers)
         return self._field.distances(grid, goal, points)
 
     @property

@@ -101,6 +101,7 @@ def test_the_runner_refuses_then_records_the_diff_hash(repo, capsys):
         ("benchmarks.bench_learning", []),
         ("benchmarks.bench_mrlsp", []),
         ("benchmarks.bench_planner_step", []),
+        ("benchmarks.bench_goal_field", []),
         ("benchmarks.world_stats", []),
         ("benchmarks.soak", []),
         ("benchmarks.full", ["--small", "--no-videos"]),

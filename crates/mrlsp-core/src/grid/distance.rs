@@ -1,6 +1,6 @@
 //! Distance fields (Dijkstra's algorithm with FIFO queues) and shortest paths read off them.
 
-use super::{Shape, DIAGONAL_COST, NEIGHBOURS_8};
+use super::{check_sources, Shape, DIAGONAL_COST, NEIGHBOURS_8};
 use crate::error::CoreError;
 
 /// FIFO queue of `(distance, framed index, index)` entries with a read position.
@@ -160,15 +160,7 @@ impl DistanceWorkspace {
     ) -> Result<(), CoreError> {
         shape.check_len("traversable", traversable.len())?;
         shape.check_len("out", out.len())?;
-        if sources.is_empty() {
-            return Err(CoreError::invalid(
-                "sources",
-                "needs at least one (row, col) cell",
-            ));
-        }
-        for &(row, col) in sources {
-            shape.check_cell("sources", row, col)?;
-        }
+        check_sources(shape, sources)?;
         let width = shape.cols + 2;
         let framed_len = (shape.rows + 2) * width;
         if framed_len > u32::MAX as usize {

@@ -29,6 +29,20 @@ const NEIGHBOURS_8: [(isize, isize, f64); 8] = [
     (1, 1, DIAGONAL_COST),
 ];
 
+/// Check that `sources` holds at least one cell, all inside `shape`.
+pub(crate) fn check_sources(shape: Shape, sources: &[(usize, usize)]) -> Result<(), CoreError> {
+    if sources.is_empty() {
+        return Err(CoreError::invalid(
+            "sources",
+            "needs at least one (row, col) cell",
+        ));
+    }
+    for &(row, col) in sources {
+        shape.check_cell("sources", row, col)?;
+    }
+    Ok(())
+}
+
 /// Size of a row-major grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shape {

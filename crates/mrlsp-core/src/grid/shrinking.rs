@@ -23,7 +23,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use super::{Shape, DIAGONAL_COST};
+use super::{check_sources, Shape, DIAGONAL_COST};
 use crate::error::CoreError;
 
 /// No parent: a source, or a cell not reached.
@@ -112,15 +112,7 @@ impl ShrinkingField {
         sources: &[(usize, usize)],
     ) -> Result<Update, CoreError> {
         shape.check_len("traversable", traversable.len())?;
-        if sources.is_empty() {
-            return Err(CoreError::invalid(
-                "sources",
-                "needs at least one (row, col) cell",
-            ));
-        }
-        for &(row, col) in sources {
-            shape.check_cell("sources", row, col)?;
-        }
+        check_sources(shape, sources)?;
         let width = shape.cols + 2;
         if (shape.rows + 2) * width >= NONE as usize {
             return Err(CoreError::invalid(
