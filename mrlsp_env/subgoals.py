@@ -384,7 +384,7 @@ class GoalField:
     :func:`subgoal_distances` searches its ``frontier_to_goal`` field (from the goal
     through unknown cells, stopped once the frontier points are settled) afresh on every
     call, though between two steps of an episode only the cells just seen leave unknown
-    space; that search was about a third of a learned planner's step in the office. A
+    space; that search was about a quarter of a learned planner's step in the office. A
     ``GoalField`` keeps the search: the cells it has settled, each with its parent on
     its shortest path, and the cells it has reached. On the next call it forgets the
     cells whose path ran through a cell that became known, reaches them again from
