@@ -135,6 +135,22 @@ def subgoal_distances(
 ]:
     """Robot-frontier, then frontier-goal, frontier-frontier, robot-goal or None [cells]."""
 
+class GoalField:
+    """Goal -> frontier point distances through unknown cells, kept between calls."""
+
+    def __init__(self) -> None: ...
+    def distances(
+        self,
+        known: npt.NDArray[np.int8],
+        goal_cell: tuple[int, int],
+        frontier_points: npt.NDArray[np.int64],
+    ) -> npt.NDArray[np.float64]:
+        """``float64[m]`` [cells], as ``subgoal_distances``' frontier-goal distances."""
+    @property
+    def last_update(self) -> str | None: ...
+    @property
+    def last_forgotten(self) -> int: ...
+
 def lsp_ordering_cost(
     order: npt.NDArray[np.int64],
     first_distance: float,

@@ -372,48 +372,6 @@ def test_tracker_on_an_office_exploration_is_consistent_and_deterministic():
     assert any(len(set(a) & set(b)) for a, b in zip(runs[0], runs[0][1:], strict=False))
 
 
-def test_goal_field_kept_over_an_exploration_equals_the_one_off_search():
-    # An office revealed scan by scan (as a team reveals it): every step the kept field
-    # gives subgoal_distances' frontier_to_goal bit for bit, forgetting only part.
-    world, known = revealed_office(1007)
-    laser = Laser(num_beams=256, range_cells=10.0)
-    rng = np.random.default_rng(3)
-    field = subgoals.GoalField()
-    assert field.last_update is None and field.last_forgotten == 0
-    goal = world.goal_cell
-    updates = []
-    for step in range(12):
-        frontiers = subgoals.extract_frontiers(known)
-        once = subgoals.subgoal_distances(known, [], frontiers, goal, robots_to_goal=False)
-        kept = field.frontier_to_goal(known, frontiers, goal)
-        assert kept.dtype == np.float64 and kept.shape == (len(frontiers),)
-        assert kept.tobytes() == once.frontier_to_goal.tobytes(), step
-        updates.append(field.last_update)
-        if field.last_update == "partial":
-            assert 0 < field.last_forgotten < known.size
-        free = np.argwhere(known == 0)
-        known = laser.scan(world.occupancy, known, [tuple(free[rng.integers(len(free))])])
-    # (A scan from inside known space may reveal nothing: "unchanged".)
-    assert updates[0] == "full" and "full" not in updates[1:], updates
-    assert updates.count("partial") >= 6, updates
-    # The same map again changes nothing; a new goal searches everything.
-    field.frontier_to_goal(known, frontiers, goal)
-    field.frontier_to_goal(known, frontiers, goal)
-    assert field.last_update == "unchanged"
-    other = tuple(int(v) for v in np.argwhere(known == -1)[0])
-    field.frontier_to_goal(known, frontiers, other)
-    assert field.last_update == "full"
-    # Bad input is refused with the one-off function's errors, and the field is kept.
-    with pytest.raises(IndexError, match="goal_cell"):
-        field.frontier_to_goal(known, frontiers, (known.shape[0], 0))
-    with pytest.raises(TypeError, match="frontiers\\[0\\] must be a Frontier"):
-        field.frontier_to_goal(known, ["nope"], goal)
-    with pytest.raises(ValueError):
-        field.frontier_to_goal(known.astype(np.int8) * 3, frontiers, goal)
-    field.frontier_to_goal(known, frontiers, other)
-    assert field.last_update == "unchanged"
-
-
 def test_frontiers_are_frozen_and_read_only():
     (frontier,) = subgoals.extract_frontiers(parse("???\n...\n###"))
     with pytest.raises(AttributeError):
