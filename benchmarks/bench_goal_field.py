@@ -22,7 +22,6 @@ It writes ``benchmarks/results/goal_field.json`` and ``goal_field.md``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import statistics
 import sys
 import time
@@ -33,9 +32,8 @@ from typing import Any
 import numpy as np
 
 from benchmarks import RESULTS_DIR, provenance
-from benchmarks.bench_planner_step import _pin_one_core
+from benchmarks.bench_planner_step import measured_seeds, timing_header
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.seeds import parse_seeds
 
 #: (world, planner, robots) whose whole steps are timed.
 CASES = (
@@ -210,31 +208,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=RESULTS_DIR, help="results folder")
     provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
-    try:
-        seeds = parse_seeds(args.seeds)
-    except ValueError as err:
-        parser.error(f"--seeds: {err}")
-    if any(2000 <= s < 2100 for s in seeds):
-        parser.error("--seeds: 2000-2099 are the test maps; measure on 1000-1999")
+    seeds = measured_seeds(parser, args.seeds)
     if args.repeats < 1:
         parser.error(f"--repeats must be at least 1, got {args.repeats}")
-    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
-    commit = provenance.short_commit()  # the code measured, before any later edit
-    pinning = _pin_one_core()
-    import torch
-
-    torch.set_num_threads(1)
-    result: dict[str, Any] = {
-        "command": "python -m benchmarks.bench_goal_field"
-        + ("" if argv is None and len(sys.argv) <= 1 else " " + " ".join(argv or sys.argv[1:])),
-        "commit": commit,
-        "provenance": source,
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": provenance.machine("numpy", "torch"),
-        "pinning": pinning,
-        "search": bench_search(args.repeats),
-        "cases": [],
-    }
+    head = timing_header(parser, args, argv)
+    result: dict[str, Any] = {**head, "search": bench_search(args.repeats), "cases": []}
     for world, planner, robots in CASES:
         case = bench_steps(world, planner, robots, seeds)
         print(f"{world} {planner} {robots}: kept / afresh {case['ratio']:.3f}", file=sys.stderr)

@@ -76,6 +76,42 @@ def _pin_one_core() -> str:
         return "not pinned"
 
 
+def measured_seeds(parser: argparse.ArgumentParser, text: str) -> list[int]:
+    """The seeds of ``--seeds``; exits through ``parser`` on a bad range or a test map."""
+    try:
+        seeds = parse_seeds(text)
+    except ValueError as err:
+        parser.error(f"--seeds: {err}")
+    if any(2000 <= s < 2100 for s in seeds):
+        parser.error("--seeds: 2000-2099 are the test maps; measure on 1000-1999")
+    return seeds
+
+
+def timing_header(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str] | None
+) -> dict[str, Any]:
+    """Start a timing run: refuse a dirty tree, pin one core and one torch thread.
+
+    Returns the results' header (command, commit, provenance, start date, machine,
+    pinning), the commit read now, before any later edit of the tree.
+    """
+    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
+    commit = _git_commit()
+    pinning = _pin_one_core()
+    import torch
+
+    torch.set_num_threads(1)
+    words = list(sys.argv[1:] if argv is None else argv)
+    return {
+        "command": " ".join(["python -m", parser.prog.removeprefix("python -m ").strip(), *words]),
+        "commit": commit,
+        "provenance": source,
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": provenance.machine("numpy", "torch"),
+        "pinning": pinning,
+    }
+
+
 def _first_wave_estimator(world: str) -> Any:
     """The shipped weights of ``world`` run in float32, as the first-wave planners did."""
     from agents.learning.estimator import SubgoalEstimator
@@ -169,18 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
     provenance.add_allow_dirty_argument(parser)
     args = parser.parse_args(argv)
-    try:
-        seeds = parse_seeds(args.seeds)
-    except ValueError as err:
-        parser.error(f"--seeds: {err}")
-    if any(2000 <= s < 2100 for s in seeds):
-        parser.error("--seeds: 2000-2099 are the test maps; measure on 1000-1999")
-    source = provenance.check_or_exit(parser, args.out, args.allow_dirty)
-    commit = _git_commit()  # the code measured, before any later edit
-    pinning = _pin_one_core()
-    import torch
-
-    torch.set_num_threads(1)
+    seeds = measured_seeds(parser, args.seeds)
+    head = timing_header(parser, args, argv)
     cases = []
     for world, planner, robots in CASES:
         case = measure(world, planner, robots, seeds)
@@ -190,17 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         cases.append(case)
-    result = {
-        "command": "python -m benchmarks.bench_planner_step"
-        + ("" if argv is None and len(sys.argv) <= 1 else " " + " ".join(argv or sys.argv[1:])),
-        "commit": commit,
-        "provenance": source,
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": provenance.machine("numpy", "torch"),
-        "pinning": pinning,
-        "limit": 1.2,
-        "cases": cases,
-    }
+    result = {**head, "limit": 1.2, "cases": cases}
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(args.out / "planner_step.json", result)
     atomic_write_text(args.out / "planner_step.md", _markdown(result))

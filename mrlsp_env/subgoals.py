@@ -391,9 +391,11 @@ class GoalField:
     their settled neighbours, and searches on only until this call's frontier points are
     settled. The distances are bit for bit :func:`subgoal_distances`'
     ``frontier_to_goal`` (the Rust core's tests check it on random grids shrinking step
-    by step, and this package's on office explorations). A new goal or grid shape, or a
-    cell that turned unknown again, starts the search over; one planner episode should
-    hold one ``GoalField``.
+    by step, and this package's on office explorations). A new goal or grid shape, a
+    cell that turned unknown again, or a forgetting of most of the field (cells seen near
+    the goal) starts the search over; a frontier point walled into a small pocket of
+    unknown space is given up at once, as the one-off search gives it up. One planner
+    episode should hold one ``GoalField``.
 
     Example:
         >>> import numpy as np

@@ -19,6 +19,13 @@
 //! reached again from settled cells only, so the open list again holds, for each cell,
 //! the best step from a settled neighbour, and settling in order of distance from there
 //! gives the smallest sum over the paths that are left.
+//!
+//! Two shortcuts keep single steps cheap and change no result: a forgetting of more
+//! than [`FORGET_LIMIT`] cells and half the settled ones starts over instead (cells
+//! seen near the source take most of the field with them), and a cell asked for that
+//! lies in a pocket of at most [`POCKET_LIMIT`] open cells with none of them reached is
+//! given up at once (no path enters it), where the search would otherwise settle all
+//! it can reach.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -28,6 +35,16 @@ use crate::error::CoreError;
 
 /// No parent: a source, or a cell not reached.
 const NONE: u32 = u32::MAX;
+
+/// A forgetting of more than this many cells and more than half the settled ones starts
+/// the search over instead: when the cells just seen lie near a source, most of the
+/// field hangs below them, and walking all of it costs more than searching afresh to the
+/// few cells asked for (results are the same either way).
+pub const FORGET_LIMIT: usize = 8192;
+
+/// A cell asked for and not reached is given up (infinite) when the open cells around it
+/// number at most this many and none of them is reached: a pocket no path enters.
+pub const POCKET_LIMIT: usize = 4096;
 
 /// How [`ShrinkingField::update`] changed the field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,7 +102,14 @@ pub struct ShrinkingField {
     heap: BinaryHeap<Entry>,
     fifos: [Vec<Entry>; 2],
     heads: [usize; 2],
-    /// Scratch: cells being forgotten, and per cell the last query that asked for it.
+    /// Cells settled now.
+    settled_cells: usize,
+    /// The forgetting limit (see [`FORGET_LIMIT`]).
+    forget_limit: usize,
+    /// Scratch: cells being forgotten, per cell the last query that asked for it and the
+    /// last pocket look that saw it.
+    seen: Vec<u32>,
+    looks: u32,
     invalid: Vec<bool>,
     asked: Vec<u32>,
     queries: u32,
@@ -96,7 +120,10 @@ pub struct ShrinkingField {
 impl ShrinkingField {
     /// An empty field; the first [`update`](Self::update) starts the search.
     pub fn new() -> Self {
-        Self::default()
+        Self {
+            forget_limit: FORGET_LIMIT,
+            ..Self::default()
+        }
     }
 
     /// Make this the field of `traversable` (one byte per cell, non-zero: open) from
@@ -159,8 +186,13 @@ impl ShrinkingField {
         for &cell in &removed {
             self.open[cell as usize] = 0;
         }
-        let forgotten = self.forget(width, &removed);
-        Ok(Update::Partial { forgotten })
+        match self.forget(width, &removed) {
+            Some(forgotten) => Ok(Update::Partial { forgotten }),
+            None => {
+                self.restart(traversable, shape, wanted);
+                Ok(Update::Full)
+            }
+        }
     }
 
     /// The distances at `cells` [cells], infinite where no path reaches: the search goes
@@ -186,41 +218,30 @@ impl ShrinkingField {
         }
         self.queries += 1;
         let stamp = self.queries;
+        let offsets = Self::offsets(width);
+        self.settle_sources(&offsets);
         let mut waiting = 0usize;
         for &cell in &flat {
             // A cell that is neither open nor a source is never reached (as in a fresh
-            // search, its infinity is final from the start).
+            // search, its infinity is final from the start); nor is one walled into a
+            // small pocket that no reached cell borders.
             let reachable =
                 self.open[cell] != 0 || self.sources.binary_search(&(cell as u32)).is_ok();
-            if reachable && !self.settled[cell] && self.asked[cell] != stamp {
+            if reachable
+                && !self.settled[cell]
+                && self.asked[cell] != stamp
+                && !(self.dist[cell].is_infinite() && self.in_pocket(cell, &offsets))
+            {
                 self.asked[cell] = stamp;
                 waiting += 1;
             }
         }
-        let offsets = Self::offsets(width);
         while waiting > 0 {
             let Some(Entry(d, cell)) = self.pop() else {
                 break;
             };
-            let index = cell as usize;
-            if self.settled[index] || d != self.dist[index] {
-                continue; // stale
-            }
-            self.settled[index] = true;
-            if self.asked[index] == stamp {
+            if self.settle(d, cell, &offsets) && self.asked[cell as usize] == stamp {
                 waiting -= 1;
-            }
-            for &(offset, cost, fifo) in &offsets {
-                let next = (index as isize + offset) as usize;
-                if self.open[next] == 0 || self.settled[next] {
-                    continue;
-                }
-                let candidate = d + cost;
-                if candidate < self.dist[next] {
-                    self.dist[next] = candidate;
-                    self.parent[next] = cell;
-                    self.fifos[fifo].push(Entry(candidate, next as u32));
-                }
             }
         }
         Ok(flat
@@ -233,6 +254,72 @@ impl ShrinkingField {
                 }
             })
             .collect())
+    }
+
+    /// Settle the sources first (distance 0, so they lead the open list), so that
+    /// every cell a path can enter by has been reached before pockets are judged.
+    fn settle_sources(&mut self, offsets: &[(isize, f64, usize); 8]) {
+        while self.sources.iter().any(|&s| !self.settled[s as usize]) {
+            let Some(Entry(d, cell)) = self.pop() else {
+                return;
+            };
+            self.settle(d, cell, offsets);
+        }
+    }
+
+    /// Whether the 8-connected open cells around `start` number at most
+    /// [`POCKET_LIMIT`] and none of them is reached: with the sources settled, every
+    /// cell next to a settled cell is reached, so no path enters such a pocket.
+    fn in_pocket(&mut self, start: usize, offsets: &[(isize, f64, usize); 8]) -> bool {
+        if self.seen.len() != self.open.len() || self.looks == u32::MAX {
+            self.seen.clear();
+            self.seen.resize(self.open.len(), 0);
+            self.looks = 0;
+        }
+        self.looks += 1;
+        let look = self.looks;
+        self.stack.clear();
+        self.stack.push(start as u32);
+        self.seen[start] = look;
+        let mut count = 0;
+        while let Some(cell) = self.stack.pop() {
+            let cell = cell as usize;
+            count += 1;
+            if self.dist[cell].is_finite() || count > POCKET_LIMIT {
+                return false;
+            }
+            for &(offset, _, _) in offsets {
+                let next = (cell as isize + offset) as usize;
+                if self.open[next] != 0 && self.seen[next] != look {
+                    self.seen[next] = look;
+                    self.stack.push(next as u32);
+                }
+            }
+        }
+        true
+    }
+
+    /// Settle `cell` at distance `d` (taken off the open list) and reach its neighbours.
+    fn settle(&mut self, d: f64, cell: u32, offsets: &[(isize, f64, usize); 8]) -> bool {
+        let index = cell as usize;
+        if self.settled[index] || d != self.dist[index] {
+            return false; // stale
+        }
+        self.settled[index] = true;
+        self.settled_cells += 1;
+        for &(offset, cost, fifo) in offsets {
+            let next = (index as isize + offset) as usize;
+            if self.open[next] == 0 || self.settled[next] {
+                continue;
+            }
+            let candidate = d + cost;
+            if candidate < self.dist[next] {
+                self.dist[next] = candidate;
+                self.parent[next] = cell;
+                self.fifos[fifo].push(Entry(candidate, next as u32));
+            }
+        }
+        true
     }
 
     /// The smallest entry of the open list, taken off it.
@@ -298,6 +385,7 @@ impl ShrinkingField {
         self.parent.resize(framed_len, NONE);
         self.settled.clear();
         self.settled.resize(framed_len, false);
+        self.settled_cells = 0;
         self.invalid.clear();
         self.invalid.resize(framed_len, false);
         self.asked.clear();
@@ -316,8 +404,9 @@ impl ShrinkingField {
     }
 
     /// Forget the reached cells whose parent chain runs through a `removed` cell and
-    /// reach them again from their settled neighbours; returns how many were forgotten.
-    fn forget(&mut self, width: usize, removed: &[u32]) -> usize {
+    /// reach them again from their settled neighbours; returns how many were forgotten,
+    /// or `None` past the forgetting limit (the caller then starts over).
+    fn forget(&mut self, width: usize, removed: &[u32]) -> Option<usize> {
         let offsets = Self::offsets(width);
         self.flush_fifos();
         self.stack.clear();
@@ -329,8 +418,12 @@ impl ShrinkingField {
                 self.stack.push(cell);
             }
         }
+        let limit = self.forget_limit.max(self.settled_cells / 2);
         while let Some(cell) = self.stack.pop() {
             self.touched.push(cell);
+            if self.touched.len() > limit {
+                return None;
+            }
             for &(offset, _, _) in &offsets {
                 let next = (cell as isize + offset) as usize;
                 if self.parent[next] == cell && !self.invalid[next] {
@@ -343,7 +436,10 @@ impl ShrinkingField {
             let cell = cell as usize;
             self.dist[cell] = f64::INFINITY;
             self.parent[cell] = NONE;
-            self.settled[cell] = false;
+            if self.settled[cell] {
+                self.settled[cell] = false;
+                self.settled_cells -= 1;
+            }
         }
         for &cell in &self.touched {
             let cell = cell as usize;
@@ -371,7 +467,7 @@ impl ShrinkingField {
         for &cell in &self.touched {
             self.invalid[cell as usize] = false;
         }
-        self.touched.len()
+        Some(self.touched.len())
     }
 }
 
@@ -450,7 +546,11 @@ mod tests {
     #[test]
     fn every_update_equals_a_fresh_search_bit_for_bit() {
         let mut stream = Stream(0x9e37_79b9_7f4a_7c15);
-        for case in 0..60 {
+        let mut restarts = 0;
+        for case in 0..80 {
+            // Half the cases forget without a limit; half start over past half the
+            // settled cells, as large fields do.
+            let limited = case % 2 == 1;
             let shape = Shape::new(5 + stream.below(40), 5 + stream.below(40));
             let blocked = 10 + stream.below(50); // percent of cells closed at the start
             let mut open: Vec<u8> = (0..shape.len())
@@ -460,6 +560,7 @@ mod tests {
                 .map(|_| (stream.below(shape.rows), stream.below(shape.cols)))
                 .collect();
             let mut f = ShrinkingField::new();
+            f.forget_limit = if limited { 0 } else { usize::MAX };
             f.update(&open, shape, &sources).unwrap();
             for step in 0..25 {
                 // Close a random blob of cells (a source among them, sometimes); now and
@@ -498,14 +599,74 @@ mod tests {
                     &want,
                     &format!("case {case} step {step}"),
                 );
-                if !reopen {
+                if !reopen && !limited {
                     assert!(
                         !matches!(kind, Update::Full),
                         "case {case} step {step}: {kind:?}"
                     );
                 }
+                restarts += usize::from(limited && !reopen && kind == Update::Full);
             }
         }
+        assert!(restarts > 20, "{restarts} restarts past the limit");
+    }
+
+    #[test]
+    fn a_cell_walled_into_a_pocket_is_given_up_without_searching_everything() {
+        // A 200 x 200 open grid, the source in one corner, and a 3 x 3 pocket walled in
+        // near the other: the pocket's cell is unreachable (infinite, as a fresh search
+        // says), and the search stops at once rather than settling the 40,000 cells.
+        let shape = Shape::new(200, 200);
+        let mut open = vec![1u8; shape.len()];
+        for r in 150..155 {
+            for c in 150..155 {
+                if r == 150 || r == 154 || c == 150 || c == 154 {
+                    open[shape.index(r, c)] = 0;
+                }
+            }
+        }
+        let mut f = ShrinkingField::new();
+        f.update(&open, shape, &[(0, 0)]).unwrap();
+        let got = f.distances_at(&[(152, 152), (3, 4)]).unwrap();
+        let fresh = distance_field(&open, shape, &[(0, 0)]).unwrap();
+        assert_eq!(got[0], f64::INFINITY);
+        assert_eq!(got[1].to_bits(), fresh[shape.index(3, 4)].to_bits());
+        assert!(f.settled_cells < 100, "{} cells settled", f.settled_cells);
+        // A pocket larger than POCKET_LIMIT is searched to the end instead (still right).
+        let shape = Shape::new(100, 100);
+        let mut open = vec![1u8; shape.len()];
+        for k in 0..100 {
+            open[shape.index(k, 30)] = 0; // a wall cuts off 69 columns: 6,900 cells
+        }
+        let mut f = ShrinkingField::new();
+        f.update(&open, shape, &[(0, 0)]).unwrap();
+        assert_eq!(f.distances_at(&[(50, 80)]).unwrap(), vec![f64::INFINITY]);
+        assert_eq!(f.settled_cells, 30 * 100);
+    }
+
+    #[test]
+    fn a_forgetting_past_the_limit_starts_over() {
+        // A corridor of 9000 cells from a source at its left end, all settled: closing
+        // cell 8990 forgets the last 10 cells; closing the second cell would forget
+        // nearly all, past FORGET_LIMIT, so it starts over, and the result is still the
+        // fresh field's.
+        let shape = Shape::new(1, 9000);
+        let mut open = vec![1u8; 9000];
+        let mut f = ShrinkingField::new();
+        f.update(&open, shape, &[(0, 0)]).unwrap();
+        assert_eq!(f.distances_at(&[(0, 8999)]).unwrap(), vec![8999.0]);
+        open[8990] = 0;
+        assert_eq!(
+            f.update(&open, shape, &[(0, 0)]).unwrap(),
+            Update::Partial { forgotten: 10 }
+        );
+        open[1] = 0;
+        assert_eq!(f.update(&open, shape, &[(0, 0)]).unwrap(), Update::Full);
+        let inf = f64::INFINITY;
+        assert_eq!(
+            f.distances_at(&[(0, 0), (0, 2), (0, 8999)]).unwrap(),
+            vec![0.0, inf, inf]
+        );
     }
 
     #[test]
