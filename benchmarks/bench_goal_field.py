@@ -56,30 +56,24 @@ class OneOffField:
 
 
 def bench_search(repeats: int, steps: int = 160) -> dict[str, Any]:
-    """The goal -> frontier search alone over every step of optimistic office episodes."""
-    from agents import make_agent
-    from agents.navigation import team_view
-    from agents.protocol import TaskInfo
-    from mrlsp_env import grid, office_v0, subgoals
+    """The goal -> frontier search alone over every step of optimistic office episodes.
 
-    episodes = []
-    for seed in range(1000, 1004):
-        env = office_v0.parallel_env(num_robots=2)
-        observations, _ = env.reset(seed=seed)
-        task = TaskInfo.from_env(env)
-        planner = make_agent("optimistic")
-        planner.reset(task, seed=seed)
-        tracker = subgoals.FrontierTracker()
-        sequence = []
-        for _ in range(steps):
-            if not env.agents:
-                break
-            view = team_view(observations, task)
-            frontiers = tracker.update(view.known)
-            if frontiers:
-                sequence.append((view.known, frontiers, view.goal_cell))
-            observations, *_ = env.step(planner.act(observations))
-        episodes.append(sequence)
+    The team maps are :func:`benchmarks.bench_grid.explored_maps` after each of the
+    first ``steps`` moves (steps without frontiers left out).
+    """
+    from benchmarks.bench_grid import explored_maps
+    from mrlsp_env import grid, subgoals
+
+    seeds = range(1000, 1004)
+    maps = explored_maps(range(1, steps + 1), seeds)
+    episodes = [
+        [
+            (m["view"].known, m["frontiers"], m["view"].goal_cell)
+            for m in maps
+            if m["seed"] == seed and m["frontiers"]
+        ]
+        for seed in seeds
+    ]
 
     def fresh(sequence):
         return [

@@ -271,9 +271,8 @@ impl ShrinkingField {
     /// [`POCKET_LIMIT`] and none of them is reached: with the sources settled, every
     /// cell next to a settled cell is reached, so no path enters such a pocket.
     fn in_pocket(&mut self, start: usize, offsets: &[(isize, f64, usize); 8]) -> bool {
-        if self.seen.len() != self.open.len() || self.looks == u32::MAX {
-            self.seen.clear();
-            self.seen.resize(self.open.len(), 0);
+        if self.looks == u32::MAX {
+            self.seen.iter_mut().for_each(|v| *v = 0);
             self.looks = 0;
         }
         self.looks += 1;
@@ -391,6 +390,9 @@ impl ShrinkingField {
         self.asked.clear();
         self.asked.resize(framed_len, 0);
         self.queries = 0;
+        self.seen.clear();
+        self.seen.resize(framed_len, 0);
+        self.looks = 0;
         self.heap.clear();
         for k in 0..2 {
             self.fifos[k].clear();
