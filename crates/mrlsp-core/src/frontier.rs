@@ -432,7 +432,8 @@ pub fn subgoal_distances(
 /// between calls: it forgets only the cells whose path from the goal ran through a cell
 /// that became known, and searches on only until the points are settled (see
 /// [`ShrinkingField`]); the distances are bit for bit those of [`subgoal_distances`].
-/// A new goal or grid, or a cell that became unknown again, searches everything.
+/// A new goal or grid, a cell that became unknown again, or a forgetting of most of the
+/// field starts the search over.
 ///
 /// # Errors
 /// `known` is not a valid known map of `shape`, or the goal or a point is outside it;

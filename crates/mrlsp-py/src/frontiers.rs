@@ -21,6 +21,16 @@ fn flat_cells(cells: &[(usize, usize)]) -> Vec<i64> {
         .collect()
 }
 
+/// The goal cell as `(row, col)` indices; an `IndexError` if a coordinate is negative.
+fn goal(goal_cell: (i64, i64)) -> PyResult<(usize, usize)> {
+    match (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1)) {
+        (Ok(row), Ok(col)) => Ok((row, col)),
+        _ => Err(PyIndexError::new_err(format!(
+            "goal_cell: cell {goal_cell:?} is outside the grid"
+        ))),
+    }
+}
+
 /// frontier_mask(known) -> uint8[rows, cols]: 1 on unknown cells with a free 8-neighbour.
 #[pyfunction]
 pub(crate) fn frontier_mask<'py>(py: Python<'py>, known: &PyAny) -> PyResult<&'py PyAny> {
@@ -93,12 +103,7 @@ pub(crate) fn subgoal_distances<'py>(
     let robots = read_cells(py, "robot_cells", robot_cells)?;
     let points = read_cells(py, "frontier_points", frontier_points)?;
     let cells = read_cells(py, "frontier_cells", frontier_cells)?;
-    let (Ok(goal_row), Ok(goal_col)) = (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1))
-    else {
-        return Err(PyIndexError::new_err(format!(
-            "goal_cell: cell {goal_cell:?} is outside the grid"
-        )));
-    };
+    let (goal_row, goal_col) = goal(goal_cell)?;
     let shape = grid_shape(&grid.shape);
     let query = SubgoalQuery {
         robots: &robots,
@@ -162,13 +167,7 @@ impl PyGoalField {
     ) -> PyResult<&'py PyAny> {
         let grid = read_array::<i8>(py, "known", known, "int8", 2)?;
         let points = read_cells(py, "frontier_points", frontier_points)?;
-        let (Ok(goal_row), Ok(goal_col)) =
-            (usize::try_from(goal_cell.0), usize::try_from(goal_cell.1))
-        else {
-            return Err(PyIndexError::new_err(format!(
-                "goal_cell: cell {goal_cell:?} is outside the grid"
-            )));
-        };
+        let (goal_row, goal_col) = goal(goal_cell)?;
         let shape = grid_shape(&grid.shape);
         let field = &mut self.inner;
         let (distances, update) = run(py, || {
