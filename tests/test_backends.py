@@ -28,11 +28,11 @@ if __name__ == "__main__":
 """
 
 
-@pytest.mark.parametrize("rounds", [12, pytest.param(50, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("rounds", [4, pytest.param(50, marks=pytest.mark.slow)])
 def test_local_pool_closed_early_stops_its_workers_quietly(tmp_path, rounds):
     # Python 3.11's pool thread raised InvalidStateError (printed as a Traceback) when
     # queued futures had been cancelled before the workers were stopped. 50 rounds failed
-    # on that code 3 runs in 4 (about 3% a round); the default tier's 12 rounds are a smoke
+    # on that code 3 runs in 4 (about 3% a round); the default tier's 4 rounds are a smoke
     # test, the slow tier (run by CI) keeps the 50.
     script = tmp_path / "closed_early.py"
     script.write_text(POOL_CLOSED_EARLY)

@@ -227,6 +227,7 @@ def test_some_worlds_have_loops_and_connecting_rooms():
     assert sum(n > 0 for n in connecting) >= 2, connecting
 
 
+@pytest.mark.slow  # 100 full worlds; the golden record pins the worlds in the default tier
 def test_training_maps_match_the_reference_statistics():
     # Regression guard on training maps 1000-1099 (the acceptance bands of issue 14 are
     # measured on the test maps by benchmarks.world_stats; these bands are looser).

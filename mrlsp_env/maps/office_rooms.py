@@ -16,6 +16,10 @@ from mrlsp_env.maps.office_config import OfficeConfig
 from mrlsp_env.maps.office_hallways import Rect, _Hallway, _touches
 from mrlsp_env.maps.world import Semantic
 
+# Plain ints of the classes compared in the loops below: an enum member's lookup costs
+# more than the comparison it feeds.
+_HALLWAY, _CLUTTER = int(Semantic.HALLWAY), int(Semantic.CLUTTER)
+
 
 def _sl(rect: Rect) -> tuple[slice, slice]:
     return slice(rect[0], rect[1]), slice(rect[2], rect[3])
@@ -42,7 +46,7 @@ def _place_room(semantic: np.ndarray, room: Rect, doors: list[list[_Door]], wall
     chosen: list[Rect] = []
     for options in doors:
         for door, outside in options:
-            if (semantic[_sl(outside)] == Semantic.HALLWAY).all():
+            if (semantic[_sl(outside)] == _HALLWAY).all():
                 chosen.append(door)
                 break
         else:
@@ -91,11 +95,11 @@ def _stretch_end(
     while True:
         along += step
         for hall, edge in ((near, near.fixed + half + 1), (far, far.fixed - half - 1)):
-            if semantic[_cell(hall, along, edge)] == Semantic.HALLWAY:
+            if semantic[_cell(hall, along, edge)] == _HALLWAY:
                 return along, False
         for hall in (near, far):
             row, col = _cell(hall, along + step, hall.fixed)
-            if not (0 <= row < rows and 0 <= col < cols) or semantic[row, col] != Semantic.HALLWAY:
+            if not (0 <= row < rows and 0 <= col < cols) or semantic[row, col] != _HALLWAY:
                 return along, True
 
 
@@ -252,7 +256,7 @@ def _tables(
             col = int(rng.integers(c0 + clear, col_hi + 1))
             # One free cell around each table keeps two tables from merging into one.
             around = semantic[row - 1 : row + height + 1, col - 1 : col + width + 1]
-            if (around == Semantic.CLUTTER).any():
+            if (around == _CLUTTER).any():
                 continue
             semantic[row : row + height, col : col + width] = Semantic.CLUTTER
 
