@@ -18,12 +18,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
 from mrlsp_env import grid, sensing
 from mrlsp_env.envs.config import NavConfig
 from mrlsp_env.maps.world import OCCUPIED, UNKNOWN, World
+
+
+@lru_cache(maxsize=16)
+def _laser(num_beams: int, range_cells: float) -> sensing.Laser:
+    """One :class:`~mrlsp_env.sensing.Laser` per setting, shared by the models that use it.
+
+    Building one precomputes its beams (a few ms); a laser is never modified, so the
+    environments of a vector or a test suite can share it.
+    """
+    return sensing.Laser(num_beams, range_cells)
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +91,7 @@ class Simulator:
         """Precompute the sensor tables."""
         self.cfg = cfg
         self.resolution_m = float(resolution_m)
-        self.laser = sensing.Laser(cfg.laser_beams, cfg.laser_range_m / self.resolution_m)
+        self.laser = _laser(cfg.laser_beams, cfg.laser_range_m / self.resolution_m)
         self.camera = (
             sensing.Camera(
                 height=cfg.camera_height_px,
