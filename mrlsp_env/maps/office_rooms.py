@@ -14,7 +14,7 @@ import numpy as np
 from mrlsp_env import grid
 from mrlsp_env.maps.office_config import OfficeConfig
 from mrlsp_env.maps.office_hallways import Rect, _Hallway, _touches
-from mrlsp_env.maps.world import Semantic
+from mrlsp_env.maps.world import Semantic, class_mask
 
 # Plain ints of the classes compared in the loops below: an enum member's lookup costs
 # more than the comparison it feeds.
@@ -29,6 +29,15 @@ _Door = tuple[Rect, Rect]
 """``(door, outside)``: a door block in a wall and the hallway strip it must open onto."""
 
 
+def _ring_is_clear(semantic: np.ndarray, room: Rect, wall: int) -> bool:
+    """Whether ``room``'s wall ring lies inside the grid and holds no hallway, room or door."""
+    rows, cols = semantic.shape
+    r0, r1, c0, c1 = room
+    if r0 < wall or c0 < wall or r1 + wall > rows or c1 + wall > cols:
+        return False
+    return not semantic[r0 - wall : r1 + wall, c0 - wall : c1 + wall].any()
+
+
 def _place_room(semantic: np.ndarray, room: Rect, doors: list[list[_Door]], wall: int) -> bool:
     """Paint ``room`` and one door from each option list, if they fit; say whether.
 
@@ -36,12 +45,7 @@ def _place_room(semantic: np.ndarray, room: Rect, doors: list[list[_Door]], wall
     or door, and each list of door options has one (tried in order) whose outside strip
     is all hallway.
     """
-    rows, cols = semantic.shape
-    r0, r1, c0, c1 = room
-    ring = (r0 - wall, r1 + wall, c0 - wall, c1 + wall)
-    if ring[0] < 0 or ring[2] < 0 or ring[1] > rows or ring[3] > cols:
-        return False
-    if semantic[_sl(ring)].any():
+    if not _ring_is_clear(semantic, room, wall):
         return False
     chosen: list[Rect] = []
     for options in doors:
@@ -226,6 +230,9 @@ def _side_rooms(
                 k = a0 - start
                 length = int(lengths[k])
                 room = hall.rect(a0, a0 + length, *room_across)
+                if not _ring_is_clear(semantic, room, wall):  # most positions: skip the doors
+                    a0 += 1
+                    continue
                 doors = [
                     _corner_doors(
                         hall, a0, a0 + length, door_across, out_across, cfg, bool(flips[k])
@@ -268,7 +275,7 @@ def _fill_unreachable(semantic: np.ndarray, halls: list[_Hallway]) -> None:
     tables keep clear of walls), so this should never change a cell; it makes
     "every free cell is reachable" hold whatever the config.
     """
-    free = np.isin(semantic, (Semantic.HALLWAY, Semantic.ROOM, Semantic.DOOR))
+    free = class_mask(semantic, (Semantic.HALLWAY, Semantic.ROOM, Semantic.DOOR))
     labels, count = grid.connected_components(free, connectivity=8)
     if count <= 1:
         return
@@ -279,7 +286,7 @@ def _fill_unreachable(semantic: np.ndarray, halls: list[_Hallway]) -> None:
 def _classify_walls(semantic: np.ndarray) -> None:
     """Split solid cells into hallway-facing walls, room-facing walls and outside."""
     # A radius of 1.5 cells reaches exactly the 8 neighbours.
-    near_hall = grid.inflate(np.isin(semantic, (Semantic.HALLWAY, Semantic.DOOR)), 1.5)
+    near_hall = grid.inflate(class_mask(semantic, (Semantic.HALLWAY, Semantic.DOOR)), 1.5)
     near_room = grid.inflate(semantic == Semantic.ROOM, 1.5)
     outside = semantic == Semantic.OUTSIDE
     semantic[outside & near_hall] = Semantic.HALLWAY_WALL

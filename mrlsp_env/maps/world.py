@@ -99,10 +99,18 @@ OCCUPIED_CLASSES: frozenset[Semantic] = frozenset(
 )
 
 
+def class_mask(semantic: np.ndarray, classes) -> np.ndarray:
+    """``np.isin(semantic, classes)`` for a semantic grid; a table lookup for ``uint8`` grids."""
+    if semantic.dtype != np.uint8:
+        return np.isin(semantic, np.array([int(c) for c in classes]))
+    table = np.zeros(256, dtype=bool)
+    table[[int(c) for c in classes]] = True
+    return table[semantic]
+
+
 def occupancy_from_semantic(semantic: np.ndarray) -> np.ndarray:
     """Return the ``int8`` occupancy grid (0 free, 1 occupied) implied by a semantic grid."""
-    occupied = np.isin(semantic, np.array([int(c) for c in OCCUPIED_CLASSES], dtype=np.uint8))
-    return occupied.astype(np.int8)
+    return class_mask(semantic, OCCUPIED_CLASSES).astype(np.int8)
 
 
 @dataclass(frozen=True)
