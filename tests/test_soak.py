@@ -75,6 +75,9 @@ def test_an_exception_in_env_step_is_counted_and_the_soak_goes_on(monkeypatch):
         return step(self, actions)
 
     monkeypatch.setattr(NavigationEnv, "step", failing_step)
+    # Memory is the slow test's subject; here each of the 21 readings would collect the
+    # whole heap of a test worker (seconds in all).
+    monkeypatch.setattr(soak, "memory_reading", lambda: (100.0, 100.0))
     statuses, pages = [], []
     head = {"command": "soak", "commit": "abc", "date": "today", "machine": "here"}
 
