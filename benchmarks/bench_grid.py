@@ -31,7 +31,7 @@ from benchmarks import RESULTS_DIR, provenance
 from benchmarks.baselines import distance_field_scipy, grid_graph
 from mrlsp_env import grid
 from mrlsp_env.io import atomic_write_json, atomic_write_text
-from mrlsp_env.maps import WORLD_KINDS, generate
+from mrlsp_env.maps import WORLD_KINDS, generate, small_config
 from mrlsp_env.maps.world import FREE
 
 RESULTS = RESULTS_DIR
@@ -199,18 +199,19 @@ def bench_stopped_search(repeats: int) -> dict[str, object]:
 
 
 def bench_generation(seeds: Sequence[int]) -> dict[str, object]:
-    """Seconds per world for each generator at full size."""
+    """Seconds per world for each generator, at full size and at the tests' small size."""
     out: dict[str, object] = {}
     for kind in WORLD_KINDS:
-        generate(kind, seeds[0])
-        samples = []
-        for seed in seeds:
-            samples.extend(_times(lambda kind=kind, seed=seed: generate(kind, seed), 1))
-        out[kind] = {
-            **_stats(samples),
-            "max_ms": 1e3 * max(samples),
-            "seeds": [seeds[0], seeds[-1]],
-        }
+        for size, cfg in (("full", None), ("small", small_config(kind))):
+            generate(kind, seeds[0], cfg)
+            samples = []
+            for seed in seeds:
+                samples.extend(_times(lambda k=kind, s=seed, c=cfg: generate(k, s, c), 1))
+            out[kind if size == "full" else f"{kind} (small)"] = {
+                **_stats(samples),
+                "max_ms": 1e3 * max(samples),
+                "seeds": [seeds[0], seeds[-1]],
+            }
     return out
 
 
@@ -268,7 +269,7 @@ def _markdown(result: dict) -> str:
             lines.append(f"| {name} | {cell} | {fast:.2f} | {ratio} |")
     lines += [
         "",
-        "## World generation at full size (seconds per world)",
+        "## World generation (milliseconds per world; small: the size the tests use)",
         "",
         "| world | median [ms] | mean [ms] | max [ms] | seeds |",
         "|---|---:|---:|---:|---|",
