@@ -316,3 +316,19 @@ def test_render_without_a_render_mode_warns_and_returns_none():
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
+
+
+def test_simulators_of_one_setting_share_their_laser_and_scan_alike():
+    # One laser per (beams, range): building one precomputes its beams. A shared laser
+    # must scan as a freshly built one does.
+    a, b = Simulator(NavConfig(), 0.5), Simulator(NavConfig(), 0.5)
+    assert a.laser is b.laser
+    other = Simulator(NavConfig(laser_range_m=6.0), 0.5)
+    assert other.laser is not a.laser and other.laser.range_cells == 12.0
+    world = office.generate(3, office.OfficeConfig.small())
+    fresh = sensing.Laser(a.laser.num_beams, a.laser.range_cells)
+    free = np.argwhere(world.occupancy == FREE)[::37]
+    for row, col in free:
+        np.testing.assert_array_equal(
+            a.laser.observe(world.occupancy, (row, col)), fresh.observe(world.occupancy, (row, col))
+        )

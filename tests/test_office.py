@@ -469,3 +469,14 @@ def test_unreachable_pockets_are_filled():
     office._fill_unreachable(sem, [office._Hallway(True, 3, 2, 9)])
     assert (sem[8:10, 3:6] == Semantic.OUTSIDE).all()
     assert (sem[2:5, 1:11] == Semantic.HALLWAY).all()
+
+
+def test_class_mask_is_isin_for_every_dtype():
+    from mrlsp_env.maps.world import OCCUPIED_CLASSES, class_mask
+
+    rng = np.random.default_rng(0)
+    for dtype in (np.uint8, np.int8, np.int64):
+        grid_ = rng.integers(0, 12, (30, 20)).astype(dtype)
+        for classes in (OCCUPIED_CLASSES, (Semantic.HALLWAY, Semantic.DOOR), (Semantic.ROOM,)):
+            expected = np.isin(grid_, np.array([int(c) for c in classes]))
+            np.testing.assert_array_equal(class_mask(grid_, classes), expected)
