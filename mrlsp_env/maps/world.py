@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import enum
 import hashlib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -99,12 +100,13 @@ OCCUPIED_CLASSES: frozenset[Semantic] = frozenset(
 )
 
 
-def class_mask(semantic: np.ndarray, classes) -> np.ndarray:
+def class_mask(semantic: np.ndarray, classes: Iterable[int]) -> np.ndarray:
     """``np.isin(semantic, classes)`` for a semantic grid; a table lookup for ``uint8`` grids."""
+    values = [int(c) for c in classes]
     if semantic.dtype != np.uint8:
-        return np.isin(semantic, np.array([int(c) for c in classes]))
+        return np.isin(semantic, np.array(values, dtype=np.int64))
     table = np.zeros(256, dtype=bool)
-    table[[int(c) for c in classes]] = True
+    table[np.array(values, dtype=np.int64)] = True
     return table[semantic]
 
 
