@@ -6,14 +6,17 @@ must be numeric; a masked random rollout must play only legal moves.
 
 from __future__ import annotations
 
+from importlib.util import find_spec
+
 import pytest
 
 from mrlsp_env import maze_v0, office_v0
 from mrlsp_env.maps.maze import MazeConfig
 from mrlsp_env.maps.office import OfficeConfig
 
-torchrl_envs = pytest.importorskip("torchrl.envs")
-pytest.importorskip("torchrl.envs.utils")
+# TorchRL takes seconds to import: the tests import it, not collection (which every
+# test worker runs).
+pytestmark = pytest.mark.skipif(find_spec("torchrl") is None, reason="torchrl is not installed")
 
 WORLDS = {"office": (office_v0, OfficeConfig.small), "maze": (maze_v0, MazeConfig.small)}
 
