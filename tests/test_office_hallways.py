@@ -100,3 +100,27 @@ def test_a_broadcast_draw_is_the_scalar_draws():
         ]
         assert list(zip(rows.tolist(), cols.tolist(), strict=True)) == expected
         assert fast.bit_generator.state == slow.bit_generator.state
+
+
+@pytest.mark.slow  # 400 random configs (about 6 s)
+def test_block_screen_matches_the_one_try_loop_on_random_configs():
+    rng = np.random.default_rng(123)
+    checked = 0
+    while checked < 400:
+        changes = {
+            "rows": int(rng.integers(30, 200)),
+            "cols": int(rng.integers(30, 200)),
+            "boundary_margin_cells": int(rng.integers(1, 14)),
+            "min_hallway_spacing_cells": int(rng.integers(5, 30)),
+            "max_hallways": int(rng.integers(1, 9)),
+            "hallway_tries": int(rng.integers(1, 3000)),
+        }
+        try:
+            cfg = dataclasses.replace(SMALL, **changes)
+        except ValueError:
+            continue  # a config the generator refuses
+        seed = int(rng.integers(0, 10**6))
+        fast, slow = np.random.default_rng(seed), np.random.default_rng(seed)
+        assert _hallways(fast, cfg) == reference_hallways(slow, cfg), (changes, seed)
+        assert fast.bit_generator.state == slow.bit_generator.state, (changes, seed)
+        checked += 1
