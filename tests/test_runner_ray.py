@@ -1,4 +1,9 @@
-"""The Ray backend: same results as the local process pool (timing fields aside)."""
+"""The Ray backend: same results as the local process pool (timing fields aside).
+
+Every test here is in the slow tier (CI runs it): Ray's start-up takes seconds of the
+default tier's budget. ``tests/test_runner.py`` keeps, in the default tier, the check that
+the runner does not import Ray.
+"""
 
 from __future__ import annotations
 
@@ -53,12 +58,13 @@ def test_ray_instance_started_and_stopped_by_the_backend():
     assert not ray.is_initialized()
 
 
-@pytest.mark.slow  # the backend test below maps over the same instance in the default tier
+@pytest.mark.slow  # the backend test below maps over the same instance
 def test_map_unordered_on_ray_yields_every_result(ray_instance):
     got = list(backends.map_unordered(_square, list(range(7)), backend="ray"))
     assert sorted(got) == [x * x for x in range(7)]
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_local_results(ray_instance, tmp_path):
     local = bench.run_benchmark(_settings(tmp_path / "local", "local"))
     remote = bench.run_benchmark(_settings(tmp_path / "ray", "ray"))
@@ -75,7 +81,7 @@ def test_ray_backend_gives_the_local_results(ray_instance, tmp_path):
     assert (remote / "results.jsonl").read_text() == before
 
 
-@pytest.mark.slow  # generation on Ray; the runner's Ray backend test stays default
+@pytest.mark.slow  # generation on Ray
 def test_generate_on_ray_writes_the_local_shards(ray_instance, tmp_path):
     from agents.learning import generate
 
