@@ -619,14 +619,7 @@ mod tests {
         // near the other: the pocket's cell is unreachable (infinite, as a fresh search
         // says), and the search stops at once rather than settling the 40,000 cells.
         let shape = Shape::new(200, 200);
-        let mut open = vec![1u8; shape.len()];
-        for r in 150..155 {
-            for c in 150..155 {
-                if r == 150 || r == 154 || c == 150 || c == 154 {
-                    open[shape.index(r, c)] = 0;
-                }
-            }
-        }
+        let open = crate::grid::tests::walled_pocket(shape, 150);
         let mut f = ShrinkingField::new();
         f.update(&open, shape, &[(0, 0)]).unwrap();
         let got = f.distances_at(&[(152, 152), (3, 4)]).unwrap();

@@ -5,6 +5,19 @@ use super::*;
 
 const EPS: f64 = 1e-12;
 
+/// All cells open but a 5 x 5 ring of walls with its corner at `(corner, corner)`: the ring
+/// closes a 3 x 3 pocket of open cells.
+pub(super) fn walled_pocket(shape: Shape, corner: usize) -> Vec<u8> {
+    let mut cells = vec![1u8; shape.len()];
+    for row in corner..corner + 5 {
+        for col in corner..corner + 5 {
+            let ring = row == corner || row == corner + 4 || col == corner || col == corner + 4;
+            cells[shape.index(row, col)] = u8::from(!ring);
+        }
+    }
+    cells
+}
+
 fn grid(text: &str) -> (Vec<u8>, Shape) {
     let lines: Vec<&str> = text
         .lines()
@@ -218,13 +231,7 @@ fn a_walled_in_target_does_not_make_the_search_exhaustive() {
     // 400 x 400 open cells; a 3 x 3 pocket walled in at the far corner; the source
     // and a near target at the other corner.
     let shape = Shape::new(400, 400);
-    let mut cells = vec![1u8; shape.len()];
-    for row in 390..395 {
-        for col in 390..395 {
-            let ring = row == 390 || row == 394 || col == 390 || col == 394;
-            cells[shape.index(row, col)] = u8::from(!ring);
-        }
-    }
+    let cells = walled_pocket(shape, 390);
     let mut ws = DistanceWorkspace::new();
     let mut out = vec![0.0; shape.len()];
     let targets = [(3, 4), (392, 392), (394, 394)];
