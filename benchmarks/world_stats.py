@@ -3,7 +3,7 @@
 Run::
 
     python -m benchmarks.world_stats                       # office and maze, seeds 2000-2099,
-                                                           # and blocks of 1000-1599 for the spread
+                                                           # and 20 other blocks for the spread
     python -m benchmarks.world_stats --worlds office --seeds 1000-1099 --out /tmp/stats
 
 It writes ``worlds.md`` and ``worlds.json`` to ``--out`` (default
@@ -239,6 +239,9 @@ def measure(world: World, layout: office.OfficeLayout | None = None) -> dict[str
 
 BLOCK = 100
 """Seeds per block in the block table (``--blocks``)."""
+DEFAULT_BLOCKS = (*range(1000, 2000), *range(2100, 3100))
+"""The block table's default seeds: every block of 100 from 1000 to 3099 but the test maps'
+(training 1000-1499, validation 1500-1599, and maps nobody trains or tunes on)."""
 BLOCK_STATS = (
     "free_fraction",
     "hallway_intersections",
@@ -406,6 +409,12 @@ def _markdown(result: dict[str, Any]) -> str:
                 f"{_fmt(pooled[n]['mean'])} +- {_fmt(pooled[n]['se'])}" for n in names
             )
             lines.append(f"| all {pooled['maps']} maps (mean +- SE) | {cells} |")
+            cells = " | ".join(
+                f"{_fmt(min(b['means'][n] for b in blocks))} to"
+                f" {_fmt(max(b['means'][n] for b in blocks))}"
+                for n in names
+            )
+            lines.append(f"| range of the {len(blocks)} block means | {cells} |")
             lines += _reference_blocks(kind)
     lines += [
         "",
@@ -431,9 +440,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--blocks",
         type=lambda text: parse_seeds(text) if text.strip() else [],
-        default=list(range(1000, 1600)),
+        default=list(DEFAULT_BLOCKS),
         help="seeds measured in blocks of 100 to show the spread of a 100-map mean"
-        " (default 1000-1599, training and validation maps; '' for none)",
+        " (default 1000-1999 and 2100-3099: every block but the test maps'; '' for none)",
     )
     parser.add_argument("--out", type=Path, default=RESULTS, help="results folder")
     provenance.add_allow_dirty_argument(parser)

@@ -11,6 +11,7 @@ import pytest
 from benchmarks import world_stats
 from mrlsp_env.maps import maze, office
 from mrlsp_env.maps.world import Semantic
+from mrlsp_env.seeds import TEST_SEEDS
 
 
 def test_holes_of_hand_drawn_masks():
@@ -84,6 +85,27 @@ def test_maze_statistics_and_a_missing_layout():
     assert stats["free_space_loops"] == 0  # a perfect maze has no loop
     with pytest.raises(ValueError, match="layout"):
         world_stats.measure(office.generate(0, office.OfficeConfig.small()))
+
+
+def test_block_table_gives_the_range_of_the_block_means(tmp_path, monkeypatch):
+    monkeypatch.setattr(world_stats, "BLOCK", 1)  # two blocks of one map each
+    argv = ["--worlds", "maze", "--seeds", "1000", "--blocks", "1500-1501", "--out", str(tmp_path)]
+    assert world_stats.main(argv) == 0
+    result = json.loads((tmp_path / "worlds.json").read_text())
+    paths = [b["means"]["midpoint_goal_path_cells"] for b in result["blocks"]["maze"]]
+    assert len(paths) == 2
+    expected = world_stats._fmt(min(paths)) + " to " + world_stats._fmt(max(paths))
+    row = next(
+        line
+        for line in (tmp_path / "worlds.md").read_text().splitlines()
+        if line.startswith("| range of the 2 block means |")
+    )
+    assert row.rstrip(" |").endswith(expected)
+
+
+def test_default_blocks_leave_out_the_test_maps():
+    assert not set(world_stats.DEFAULT_BLOCKS) & set(TEST_SEEDS)
+    assert len(world_stats.DEFAULT_BLOCKS) % world_stats.BLOCK == 0
 
 
 def test_command_writes_the_report(tmp_path, capsys):
