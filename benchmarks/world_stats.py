@@ -99,28 +99,47 @@ REFERENCE_BLOCKS_SOURCE = (
     "RAIL-group/RAIL-group-software (commit 458ef87), office2.py through"
     " environments.generate.map_and_poses(map_type='office2'), with inflation_radius_m 0.4"
     " (the default of lsp.utils.command_line.get_parser, which the reference's experiment"
-    " scripts use), run outside this project on seeds 1000-1499 and 2000-2099 (600 maps,"
-    " none failed); paths measured as here, the midpoint by this project's rule."
+    " scripts use), run outside this project on seeds 1000-3099 (2,100 maps, none failed;"
+    " under shapely 2, cascaded_union is unary_union and the wall-polygon step is skipped:"
+    " it draws no random numbers and no grid or pose depends on it); the true grid is its"
+    " occ_grid, paths measured as here, the midpoint by this project's rule."
     " On 2000-2099 it gives 149 +- 5.1 cells, the quoted 150 +- 5"
 )
 REFERENCE_BLOCKS: dict[str, dict[tuple[int, int], dict[str, float]]] = {
     "office": {
         (1000, 1099): {"free_fraction": 0.302, "midpoint_goal_path_cells": 142.0},
-        (1100, 1199): {"free_fraction": 0.295, "midpoint_goal_path_cells": 145.3},
+        (1100, 1199): {"free_fraction": 0.295, "midpoint_goal_path_cells": 145.2},
         (1200, 1299): {"free_fraction": 0.299, "midpoint_goal_path_cells": 138.1},
         (1300, 1399): {"free_fraction": 0.302, "midpoint_goal_path_cells": 145.5},
         (1400, 1499): {"free_fraction": 0.294, "midpoint_goal_path_cells": 144.9},
-        (1000, 1499): {
-            "maps": 500,
-            "free_fraction": 0.298,
-            "midpoint_goal_path_cells": 143.1,
-            "midpoint_goal_path_cells_se": 2.4,
+        (1500, 1599): {"free_fraction": 0.290, "midpoint_goal_path_cells": 142.9},
+        (1600, 1699): {"free_fraction": 0.289, "midpoint_goal_path_cells": 142.7},
+        (1700, 1799): {"free_fraction": 0.300, "midpoint_goal_path_cells": 141.9},
+        (1800, 1899): {"free_fraction": 0.304, "midpoint_goal_path_cells": 141.7},
+        (1900, 1999): {"free_fraction": 0.289, "midpoint_goal_path_cells": 137.8},
+        (2000, 2099): {"free_fraction": 0.300, "midpoint_goal_path_cells": 149.0},
+        (2100, 2199): {"free_fraction": 0.300, "midpoint_goal_path_cells": 149.4},
+        (2200, 2299): {"free_fraction": 0.292, "midpoint_goal_path_cells": 149.3},
+        (2300, 2399): {"free_fraction": 0.305, "midpoint_goal_path_cells": 153.3},
+        (2400, 2499): {"free_fraction": 0.303, "midpoint_goal_path_cells": 141.7},
+        (2500, 2599): {"free_fraction": 0.299, "midpoint_goal_path_cells": 142.5},
+        (2600, 2699): {"free_fraction": 0.301, "midpoint_goal_path_cells": 144.9},
+        (2700, 2799): {"free_fraction": 0.310, "midpoint_goal_path_cells": 154.2},
+        (2800, 2899): {"free_fraction": 0.299, "midpoint_goal_path_cells": 146.4},
+        (2900, 2999): {"free_fraction": 0.311, "midpoint_goal_path_cells": 137.7},
+        (3000, 3099): {"free_fraction": 0.305, "midpoint_goal_path_cells": 145.1},
+        (1000, 3099): {
+            "maps": 2100,
+            "free_fraction": 0.299,
+            "midpoint_goal_path_cells": 144.6,
+            "midpoint_goal_path_cells_se": 1.18,
         },
     },
 }
 """The reference generator's own 100-map block means (its maps, not ours), quoted with
-their provenance: how far one block's mean strays there. Its 1000-1499 mean sits below the
-band 145-155 that issue 14 sets for our test block."""
+their provenance: how far one block's mean strays there. Its mean over 2,100 maps sits
+below the band 145-155 that issue 14 sets for our test block, and 9 of its 21 blocks
+fall inside that band."""
 
 _ORDER = {
     "office": (
@@ -344,6 +363,9 @@ def _reference_blocks(kind: str) -> list[str]:
         if "maps" in figures:
             label = f"all {figures['maps']} maps, {label} (mean +- SE)"
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    means = [f for f in blocks.values() if "maps" not in f]
+    cells = [f"{_fmt(min(f[n] for f in means))} to {_fmt(max(f[n] for f in means))}" for n in names]
+    lines.append(f"| range of the {len(means)} block means | " + " | ".join(cells) + " |")
     lines += ["", f"Reference blocks: {REFERENCE_BLOCKS_SOURCE}."]
     return lines
 

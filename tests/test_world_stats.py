@@ -127,8 +127,9 @@ def test_command_writes_the_report(tmp_path, capsys):
     assert "### How much a 100-map mean varies: office" in page
     # The reference's own block means are quoted under ours, with their pooled SE.
     assert "| 1200-1299 | 0.299 | 138 |" in page
-    assert "| all 500 maps, 1000-1499 (mean +- SE) | 0.298 | 143 +- 2.40 |" in page
-    assert result["reference_blocks"]["office"][-1]["seeds"] == [1000, 1499]
+    assert "| all 2100 maps, 1000-3099 (mean +- SE) | 0.299 | 145 +- 1.18 |" in page
+    assert "| range of the 21 block means | 0.289 to 0.311 | 138 to 154 |" in page
+    assert result["reference_blocks"]["office"][-1]["seeds"] == [1000, 3099]
     assert page in capsys.readouterr().out
     assert world_stats.main(["--seeds", "1000", "--blocks", "", "--out", str(tmp_path)]) == 0
     assert "blocks" not in json.loads((tmp_path / "worlds.json").read_text())
