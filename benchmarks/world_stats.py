@@ -339,6 +339,12 @@ def _fmt(value: float) -> str:
     return f"{value:.3f}" if abs(value) < 1 else f"{value:.2f}"
 
 
+def _range_row(means: Sequence[dict[str, float]], names: Sequence[str]) -> str:
+    """The block table's last row: the lowest and highest block mean of each statistic."""
+    cells = [f"{_fmt(min(m[n] for m in means))} to {_fmt(max(m[n] for m in means))}" for n in names]
+    return f"| range of the {len(means)} block means | " + " | ".join(cells) + " |"
+
+
 def _reference_blocks(kind: str) -> list[str]:
     """Markdown lines of :data:`REFERENCE_BLOCKS` for ``kind`` (none if there are none)."""
     blocks = REFERENCE_BLOCKS.get(kind)
@@ -364,8 +370,7 @@ def _reference_blocks(kind: str) -> list[str]:
             label = f"all {figures['maps']} maps, {label} (mean +- SE)"
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     means = [f for f in blocks.values() if "maps" not in f]
-    cells = [f"{_fmt(min(f[n] for f in means))} to {_fmt(max(f[n] for f in means))}" for n in names]
-    lines.append(f"| range of the {len(means)} block means | " + " | ".join(cells) + " |")
+    lines.append(_range_row(means, names))
     lines += ["", f"Reference blocks: {REFERENCE_BLOCKS_SOURCE}."]
     return lines
 
@@ -431,12 +436,7 @@ def _markdown(result: dict[str, Any]) -> str:
                 f"{_fmt(pooled[n]['mean'])} +- {_fmt(pooled[n]['se'])}" for n in names
             )
             lines.append(f"| all {pooled['maps']} maps (mean +- SE) | {cells} |")
-            cells = " | ".join(
-                f"{_fmt(min(b['means'][n] for b in blocks))} to"
-                f" {_fmt(max(b['means'][n] for b in blocks))}"
-                for n in names
-            )
-            lines.append(f"| range of the {len(blocks)} block means | {cells} |")
+            lines.append(_range_row([b["means"] for b in blocks], names))
             lines += _reference_blocks(kind)
     lines += [
         "",
