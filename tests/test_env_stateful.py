@@ -31,14 +31,21 @@ the env card (``mrlsp_env.envs.card``):
 * every observation is in its observation space and ``env.state()`` in ``env.state_space``.
 
 The default run is short (:data:`FAST`, about 15 programs of 30 steps); ``-m slow`` runs a
-longer one (:data:`LONG`). Both are derandomized and use no example database, so they
-cannot flake. A coverage count checks that the runs reached every kind of episode end.
+longer one (:data:`LONG`). Both are derandomized and use no example database. A
+coverage count checks that the runs reached every kind of episode end. Hypothesis also
+draws some values from the constants of the project's modules that happen to be loaded
+(:func:`_no_local_constants`), which would make the runs' programs depend on which other
+test files a worker collected and on constants anywhere in the package; the runs pin that
+pool empty, so their programs depend only on this file, the environment and Hypothesis.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections import Counter
+from collections.abc import Iterator
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -443,17 +450,59 @@ REQUIRED = (
 )
 
 
-#: Outcomes too rare to require of the short default-tier run: it reached a robot near
-#: the goal behind a wall when run alone but not in one full-suite run, so the default
-#: tier does not insist on it (the long run does).
+#: Outcomes too rare to require of the short default-tier run: with the constant pool
+#: pinned it never brings a robot near the goal behind a wall (the long run does, 52 times).
 RARE = ("near_but_blocked",)
+
+
+@contextlib.contextmanager
+def _no_local_constants() -> Iterator[None]:
+    """Keep Hypothesis from drawing the constants of the loaded project modules.
+
+    Hypothesis (6.131 and later, ``hypothesis.internal.conjecture.providers``) sometimes
+    draws an integer or float from the literals of every non-test local module in
+    ``sys.modules``. So a derandomized run's programs change when another test file
+    imports one more module (a full ``pytest -n 2`` worker collects them all) or when a
+    constant anywhere in the package changes, and a coverage count can then miss. With
+    the pool empty, only Hypothesis's own constants are drawn. A Hypothesis without that
+    pool is left as it is.
+    """
+    try:
+        from hypothesis.internal.conjecture import providers
+        from hypothesis.internal.constants_ast import Constants
+    except ImportError:  # pragma: no cover - an older Hypothesis
+        yield
+        return
+    if not hasattr(providers, "_get_local_constants"):  # pragma: no cover
+        yield
+        return
+    empty = Constants()
+    providers.CONSTANTS_CACHE.cache.clear()
+    try:
+        with mock.patch.object(providers, "_get_local_constants", lambda: empty):
+            yield
+    finally:
+        providers.CONSTANTS_CACHE.cache.clear()
 
 
 def _run(config: settings, required: tuple[str, ...] = REQUIRED) -> None:
     COVERAGE.clear()
-    run_state_machine_as_test(EnvMachine, settings=config)
+    with _no_local_constants():
+        run_state_machine_as_test(EnvMachine, settings=config)
     missing = [k for k in required if not COVERAGE[k]]
     assert not missing, f"the run never reached {missing} (coverage {dict(COVERAGE)})"
+
+
+def test_the_runs_draw_no_project_constants():
+    providers = pytest.importorskip("hypothesis.internal.conjecture.providers")
+    if not hasattr(providers, "_get_local_constants"):
+        pytest.skip("this Hypothesis draws no local constants")
+    import benchmarks.world_stats  # noqa: F401  (a module with many literals)
+
+    assert 3100 in providers._get_local_constants().integers  # its range(2100, 3100)
+    with _no_local_constants():
+        assert not providers._get_local_constants().integers
+    assert 3100 in providers._get_local_constants().integers
 
 
 def test_env_state_machine():
