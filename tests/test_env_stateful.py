@@ -471,8 +471,7 @@ def _no_local_constants() -> Iterator[None]:
         from hypothesis.internal.conjecture import providers
         from hypothesis.internal.constants_ast import Constants
     except ImportError:  # pragma: no cover - an older Hypothesis
-        yield
-        return
+        providers = None
     if not hasattr(providers, "_get_local_constants"):  # pragma: no cover
         yield
         return
