@@ -113,6 +113,19 @@ def paper_no_worse(world: str, robots: int, a: str, b: str) -> str:
     return _verdict(f"{mean_a:.2f} vs {mean_b:.2f} cells", mean_a <= mean_b)
 
 
+def seeds_above_tail(mine: Mapping[int, float], known: Mapping[int, float]) -> list[int]:
+    """The seeds, in order, where ``mine`` costs more than :data:`TAIL_RATIO` times ``known``.
+
+    Args:
+        mine: ``{seed: cost}`` of a planner (every episode counted).
+        known: ``{seed: cost}`` of the known-map planner; seeds it lacks, or where it
+            costs nothing, are left out.
+    """
+    return sorted(
+        s for s in mine if s in known and known[s] > 0 and mine[s] / known[s] > TAIL_RATIO
+    )
+
+
 def _mean(costs: Mapping[int, float]) -> float:
     return math.fsum(costs.values()) / len(costs) if costs else math.nan
 
@@ -200,9 +213,9 @@ def evaluate(records: Sequence[Mapping[str, Any]], config: Mapping[str, Any] | N
                 known = costs[(world, KNOWN_MAP, robots)]
                 mine = costs[(world, planner, robots)]
                 tails = sorted((mine[s] / known[s], s) for s in mine if s in known and known[s] > 0)
-                over = [(ratio, s) for ratio, s in tails if ratio > TAIL_RATIO]
+                over = seeds_above_tail(mine, known)
                 worst = f"worst {tails[-1][0]:.2f}x (seed {tails[-1][1]})" if tails else ""
-                seeds = ", ".join(str(s) for _, s in sorted(over, key=lambda t: t[1]))
+                seeds = ", ".join(map(str, over))
                 text = f"{len(over)} above {TAIL_RATIO:g}x" + (f" ({seeds})" if over else "")
                 gates.append(
                     Gate(

@@ -126,3 +126,11 @@ def test_the_paper_column_applies_each_rule_to_the_papers_table():
     assert "| not reported |" in text
     # The table judges the lead (2 robots) and LSA-LSP against optimistic (2 robots): one miss.
     assert "the paper's table misses 1 of the 2 gates it can be judged on here." in text
+
+
+def test_seeds_above_tail_counts_strictly_above_the_ratio():
+    known = {1: 10.0, 2: 10.0, 3: 10.0, 5: 0.0}
+    # Seed 2 is exactly 4x (not above), 4 has no known-map cost, 5's known cost is 0.
+    mine = {3: 41.0, 1: 50.0, 2: 40.0, 4: 99.0, 5: 7.0}
+    assert gates.seeds_above_tail(mine, known) == [1, 3]
+    assert gates.seeds_above_tail({}, known) == []

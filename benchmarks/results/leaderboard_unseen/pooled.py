@@ -15,13 +15,14 @@ known-map cost, per planner and team size. Writes ``pooled.md`` beside this file
 Run from the repository root: ``python benchmarks/results/leaderboard_unseen/pooled.py``.
 """
 
+import functools
 import json
 from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
-from benchmarks.gates import OFFICE_LEAD, TAIL_RATIO
+from benchmarks.gates import OFFICE_LEAD, TAIL_RATIO, seeds_above_tail
 from benchmarks.records import load_results
 from benchmarks.stats import _elapsed_costs
 from mrlsp_env.io import atomic_write_text
@@ -36,6 +37,7 @@ PLANNERS = ("mrlsp", "lsa_lsp", "optimistic")
 RESAMPLES = 4000
 
 
+@functools.cache
 def _all_costs(folder: Path) -> dict[tuple[str, str, int], dict[int, float]]:
     """Every episode's cost of one leaderboard, a failed one charged its elapsed cost."""
     config = json.loads((folder / "config.json").read_text())
@@ -124,14 +126,12 @@ def _tails_table() -> list[str]:
     counts = {column: [0, 0] for column in columns}
     for name, folder in SETS.items():
         costs = _all_costs(folder)
-        known = costs[("office", "known_map", 1)]
         cells = []
         for p, r in columns:
-            mine = costs[("office", p, r)]
-            seeds = sorted(s for s in mine if s in known)
-            above = [s for s in seeds if mine[s] > TAIL_RATIO * known[s]]
+            mine, known = costs[("office", p, r)], costs[("office", "known_map", r)]
+            above = seeds_above_tail(mine, known)
             counts[(p, r)][0] += len(above)
-            counts[(p, r)][1] += len(seeds)
+            counts[(p, r)][1] += len(set(mine) & set(known))
             cells.append(f"{len(above)} ({', '.join(map(str, above))})" if above else "0")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines.append(

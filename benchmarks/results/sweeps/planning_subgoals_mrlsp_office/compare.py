@@ -10,30 +10,22 @@ Run from the repository root:
 ``python benchmarks/results/sweeps/planning_subgoals_mrlsp_office/compare.py``.
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
-from benchmarks.gates import TAIL_RATIO
-from benchmarks.records import load_results
-from benchmarks.stats import _elapsed_costs
+from benchmarks.gates import TAIL_RATIO, seeds_above_tail
+from benchmarks.results.leaderboard_unseen.pooled import _all_costs
 from mrlsp_env.io import atomic_write_text
 
 HERE = Path(__file__).resolve().parent
 VALIDATION = HERE.parents[1] / "leaderboard_validation"
 
 
-def _costs(folder: Path) -> dict[tuple[str, str, int], dict[int, float]]:
-    config = json.loads((folder / "config.json").read_text())
-    return _elapsed_costs(load_results(folder / "results.jsonl"), config)
-
-
 def main() -> None:
     """Write ``compare.md``."""
-    base, swept = _costs(VALIDATION), _costs(HERE)
-    known = base[("office", "known_map", 1)]
+    base, swept = _all_costs(VALIDATION), _all_costs(HERE)
     lines = [
         "# MR-LSP planning subgoals against the shipped 7 (validation maps 1500-1599)",
         "",
@@ -54,7 +46,7 @@ def main() -> None:
         rival = min(
             sum(base[("office", p, robots)][s] for s in seeds) for p in ("lsa_lsp", "optimistic")
         )
-        tails = [s for s in seeds if mine[s] > TAIL_RATIO * known[s]]
+        tails = seeds_above_tail({s: mine[s] for s in seeds}, base[("office", "known_map", robots)])
         lines.append(
             f"| `{planner}` | {robots} | {a.mean():.1f} ({np.median(a):.1f}) | {b.mean():.1f}"
             f" | {stats.ttest_rel(a, b).pvalue:.2f}"
